@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Idempotent set-up: virtual environment with pinned dependencies, the CMake path fix
+# for the ROS 2 wheels, and a colcon build of the workspace. Each step is skipped when
+# its inputs are unchanged, so a re-run with nothing changed takes about a second.
+# Source this file (it exports the environment) or run it for its side effects.
+set -euo pipefail
+
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${CURTAINBOT_VENV:-$WS/.venv}"
+PYTHON="${PYTHON:-python3}"
+PIP_VERSION="26.3"
+
+log() { printf '[bootstrap] %s\n' "$*" >&2; }
+
+hash_of() { sha256sum "$@" | sha256sum | cut -c1-16; }
+
+# 1. Virtual environment with the pinned closure of requirements.lock.
+lock_hash="$(hash_of "$WS/requirements.lock")"
+if [[ ! -x "$VENV/bin/python" || "$(cat "$VENV/.requirements-hash" 2>/dev/null)" != "$lock_hash" ]]; then
+  log "creating virtual environment $VENV (pinned: requirements.lock)"
+  "$PYTHON" -m venv "$VENV"
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "pip==$PIP_VERSION"
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$WS/requirements.lock" \
+    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
+  rm -f "$VENV/.cmake-fixed"
+  echo "$lock_hash" > "$VENV/.requirements-hash"
+fi
+
+# 2. The wheels' exported CMake targets name the wheel builder's interpreter paths.
+if [[ ! -f "$VENV/.cmake-fixed" ]]; then
+  log "rewriting the wheel builder's paths in $VENV/share/**/*.cmake"
+  "$VENV/bin/python" "$WS/scripts/fix_cmake_paths.py" "$VENV"
+  touch "$VENV/.cmake-fixed"
+fi
+
+# 3. The venv is the ROS underlay.
+export VIRTUAL_ENV="$VENV"
+export PATH="$VENV/bin:$PATH"
+export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+
+# 4. colcon build when any package source changed (or the venv was rebuilt).
+src_hash="$( (cd "$WS" && find src config colcon.meta -type f ! -name '*.pyc' ! -path '*/__pycache__/*' -print0 \
+  | sort -z | xargs -0 sha256sum; echo "$lock_hash") | sha256sum | cut -c1-16)"
+if [[ ! -f "$WS/install/setup.bash" || "$(cat "$WS/install/.source-hash" 2>/dev/null)" != "$src_hash" ]]; then
+  log "colcon build"
+  mkdir -p "$WS/log"
+  (cd "$WS" && colcon --log-base log build --metas colcon.meta \
+     --event-handlers console_cohesion- summary+ status- >"$WS/log/colcon-build.out" 2>&1) || {
+    cat "$WS/log/colcon-build.out" >&2; log "colcon build failed"; exit 1; }
+  tail -n 3 "$WS/log/colcon-build.out" >&2
+  echo "$src_hash" > "$WS/install/.source-hash"
+fi
+
+# 5. Overlay the workspace (colcon's setup scripts reference unset variables).
+set +u
+# shellcheck disable=SC1091
+source "$WS/install/local_setup.bash"
+set -u

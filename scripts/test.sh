@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The README's test command: bootstrap, then every package's tests and tests/ in one
+# pytest run on the installed workspace. Fails when a test fails or when none ran.
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=scripts/bootstrap.sh
+source "$WS/scripts/bootstrap.sh"
+
+# DDS stays on loopback, in a domain of this run's own (0..101 are valid Fast DDS domains).
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
+
+cd "$WS"
+mapfile -t suites < <(ls -d src/*/test tests 2>/dev/null)
+set +e
+python -m pytest "${suites[@]}" "$@"
+status=$?
+set -e
+if [[ $status -eq 5 ]]; then
+  echo "[test] FAILED: no test ran" >&2
+  exit 1
+fi
+exit $status

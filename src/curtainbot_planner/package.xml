@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>curtainbot_planner</name>
+  <version>0.1.0</version>
+  <description>Task and motion planner of CurtainBot: gaits, fixed-point turning and the wall / ceiling / floor installation tasks as ROS 2 actions.</description>
+  <maintainer email="controls@curtainbot.dev">CurtainBot controls team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>curtainbot_model</exec_depend>
+  <exec_depend>curtainbot_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

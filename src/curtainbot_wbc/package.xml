@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>curtainbot_wbc</name>
+  <version>0.1.0</version>
+  <description>Whole-body controller of CurtainBot: a strictly prioritized QP over the floating-base dynamics (Pinocchio, qpsolvers) at a fixed rate.</description>
+  <maintainer email="controls@curtainbot.dev">CurtainBot controls team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>curtainbot_model</exec_depend>
+  <exec_depend>curtainbot_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
