@@ -36,6 +36,18 @@ class CylinderSet:
         self.max_push_force = np.array([s.max_push_force for s in config.cylinders])
         self.max_pull_force = np.array([s.max_pull_force for s in config.cylinders])
         self.max_velocity = np.array([s.max_velocity for s in config.cylinders])
+        # The triangles of all 30, as arrays: the hot maps below are single numpy passes.
+        self._a = np.array([g.parent_radius for g in self.geometries])
+        self._b = np.array([g.child_radius for g in self.geometries])
+        self._squares = self._a**2 + self._b**2 + np.array([g.axial_offset for g in self.geometries]) ** 2
+        self._psi0 = np.array([g.psi0 for g in self.geometries])
+        self._joint_count = len(self.joint_names)
+        # Each joint's cylinders as a padded (joints x 3) index table (repeats fill the pad).
+        table = [
+            [c for c in range(len(config.cylinders)) if self.joint_index[c] == j] for j in range(self._joint_count)
+        ]
+        width = max(len(row) for row in table)
+        self._cylinders_of_joint = np.array([row + [row[0]] * (width - len(row)) for row in table])
 
     def _joint_angles_per_cylinder(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
@@ -45,13 +57,14 @@ class CylinderSet:
 
     def lengths(self, q: np.ndarray) -> np.ndarray:
         """Pin-to-pin lengths [m] of the 30 cylinders at joint positions q [rad]."""
-        theta = self._joint_angles_per_cylinder(q)
-        return np.array([g.length(t) for g, t in zip(self.geometries, theta)])
+        psi = self._psi0 + self._joint_angles_per_cylinder(q)
+        return np.sqrt(self._squares - 2.0 * self._a * self._b * np.cos(psi))
 
     def moment_arms(self, q: np.ndarray) -> np.ndarray:
         """dL_c/dq_j(c) [m/rad] of the 30 cylinders (the nonzeros of the cylinder Jacobian)."""
-        theta = self._joint_angles_per_cylinder(q)
-        return np.array([g.moment_arm(t) for g, t in zip(self.geometries, theta)])
+        psi = self._psi0 + self._joint_angles_per_cylinder(q)
+        ab = self._a * self._b
+        return ab * np.sin(psi) / np.sqrt(self._squares - 2.0 * ab * np.cos(psi))
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Dense cylinder Jacobian dL/dq (30 x 24) [m/rad], for checks and small problems."""
@@ -65,9 +78,7 @@ class CylinderSet:
 
     def joint_torques(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
         """Joint torques [N m] from the 30 cylinder forces [N]: tau = (dL/dq)^T F."""
-        tau = np.zeros(len(self.joint_names))
-        np.add.at(tau, self.joint_index, self.moment_arms(q) * np.asarray(forces, dtype=float))
-        return tau
+        return np.bincount(self.joint_index, self.moment_arms(q) * np.asarray(forces, dtype=float), self._joint_count)
 
     def joint_positions(self, lengths: np.ndarray) -> np.ndarray:
         """Joint positions [rad] from the cylinder lengths [m] (primary cylinder per joint)."""
@@ -82,17 +93,13 @@ class CylinderSet:
         A joint's bounds are the sum of its cylinders' bounds: any torque between them
         can be distributed over the cylinders without exceeding a force limit.
         """
-        theta = self._joint_angles_per_cylinder(q)
-        lower, upper = np.zeros(len(self.joint_names)), np.zeros(len(self.joint_names))
-        for g, t, j in zip(self.geometries, theta, self.joint_index):
-            low, high = g.torque_bounds(t)
-            lower[j] += low
-            upper[j] += high
+        arms = self.moment_arms(q)
+        at_push, at_pull = arms * self.max_push_force, -arms * self.max_pull_force
+        lower = np.bincount(self.joint_index, np.minimum(at_push, at_pull), self._joint_count)
+        upper = np.bincount(self.joint_index, np.maximum(at_push, at_pull), self._joint_count)
         return lower, upper
 
     def velocity_limits(self, q: np.ndarray) -> np.ndarray:
         """Largest joint speed [rad/s] each joint's cylinders allow at q (flow limit)."""
-        limits = np.full(len(self.joint_names), np.inf)
-        arms = np.abs(self.moment_arms(q))
-        np.minimum.at(limits, self.joint_index, self.max_velocity / arms)
-        return limits
+        speeds = self.max_velocity / np.abs(self.moment_arms(q))
+        return speeds[self._cylinders_of_joint].min(axis=1)

@@ -1,0 +1,52 @@
+# Whole-body controller (curtainbot_wbc): rate, priorities, gains, contact model, solver.
+# SI units. Loaded by the `wbc` node as its parameter file and by the core's WbcConfig.
+#
+# Priorities, highest first (level 1, physical consistency, is implicit and always
+# first: floating-base dynamics, stance feet fixed, unilateral normal forces in
+# [normal_force_min, normal_force_max], friction pyramids, joint torques inside the
+# cylinder-derived state-dependent bounds, joint position and velocity limits as
+# acceleration bounds). Why this order: the panel is the job - it must reach its mark
+# to the millimetre, so the end-effector comes right after physics; the trunk and the
+# swing feet are the means of getting it there (the legs serve the arm), so they give
+# way first when the two conflict; posture and the global torque / contact-force
+# minimization (the paper's "global torque optimization") only use what freedom is left.
+# Each task level is solved as least squares with its residual as slack, so an
+# infeasible level degrades (reports its slack) instead of failing.
+levels:
+  - [end_effector]
+  - [trunk, swing_feet]
+  - [posture, torque, contact_forces]
+
+rate: 500.0                    # [Hz] control rate
+stale_timeout: 0.1             # [s] inputs older than this hold the last safe posture
+backend: daqp                  # daqp (direct, persistent) | qpsolvers:<solver> e.g. qpsolvers:proxqp
+
+friction_coefficient: 0.6      # [-] mu; the pyramid is inscribed in the cone (mu / sqrt(2) per axis)
+normal_force_min: 100.0        # [N] unilateral contact with a margin against lift-off
+normal_force_max: 15000.0      # [N]
+contact_damping: 20.0          # [1/s] stance-foot velocity damping (acceleration = -k v)
+limit_horizon: 0.05            # [s] horizon over which position / velocity limits become acceleration bounds
+regularization: 1.0e-6         # [-] Tikhonov term: every level's Hessian positive definite and well conditioned (1e-9 made daqp report false infeasibility on saturated levels)
+integration_leak: 0.02         # [-] per cycle, pulls the integrated desired joint state towards the measured one
+
+tasks:
+  end_effector:                # ee_link pose (6D) in odom
+    weight: 1.0
+    kp: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0]   # [1/s^2] linear xyz, angular xyz
+    kd: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]         # [1/s]
+  trunk:                       # base_link pose (6D) in odom
+    weight: 1.0
+    kp: [100.0, 100.0, 100.0, 200.0, 200.0, 200.0]
+    kd: [20.0, 20.0, 20.0, 28.0, 28.0, 28.0]
+  swing_feet:                  # leg<i>_foot position (3D) of each swing leg, in odom
+    weight: 1.0
+    kp: [400.0, 400.0, 400.0]
+    kd: [40.0, 40.0, 40.0]
+  posture:                     # joint posture towards the reference configuration
+    weight: 1.0e-2
+    kp: 25.0                   # [1/s^2]
+    kd: 10.0                   # [1/s]
+  torque:                      # global joint-torque minimization [1/(N m)^2]
+    weight: 1.0e-6
+  contact_forces:              # contact-force minimization [1/N^2]
+    weight: 1.0e-8

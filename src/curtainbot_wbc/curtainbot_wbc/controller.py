@@ -1,0 +1,355 @@
+"""The whole-body controller: state and targets in, joint command out, once per cycle.
+
+Decision variables x = [vdot (30), f / f0 (3 per stance foot)]: the forces are scaled by
+f0 (the robot's weight over six feet) so that every variable is of order one for the
+solver and its regularization. Joint torques follow from the actuated rows of the
+dynamics, tau = S (M vdot + h - Jc' f), so they are bounded in level 1 without being
+variables. Level 1 (physical consistency): the floating-base rows of the dynamics,
+stance feet not accelerating, normal-force bounds, friction pyramids, torque bounds from
+the cylinders' force limits through the state-dependent moment arms, and joint position
+and velocity (cylinder flow) limits as acceleration bounds. The task levels follow
+config/wbc.yaml. Matrices are preallocated per contact set and filled in place.
+A failed or non-finite solve never reaches the output: `step` holds the last good
+command and reports why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from curtainbot_model.config import RobotConfig
+from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_wbc.config import WbcConfig
+from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
+from curtainbot_wbc.exceptions import InvalidInputError, SolverError
+from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, TaskLevel
+from curtainbot_wbc.qp_backends import INFINITY, make_backend
+from curtainbot_wbc.support_polygon import support_margin
+from curtainbot_wbc.tasks import (
+    FootTarget,
+    FrameTarget,
+    TaskError,
+    fill_foot_task,
+    fill_frame_task,
+    fill_posture_task,
+    fill_torque_task,
+)
+
+
+@dataclass
+class WbcTargets:
+    """The planner's targets for one cycle (all in odom)."""
+
+    trunk: FrameTarget
+    end_effector: FrameTarget
+    feet: list[FootTarget]  # six, leg1 .. leg6
+    payload_mass: float = 0.0  # [kg] on ee_link
+
+
+@dataclass
+class WbcCommand:
+    """One cycle's output, joints in the robot config's canonical order."""
+
+    joint_positions: np.ndarray  # [rad] integrated desired positions for the position loops
+    joint_velocities: np.ndarray  # [rad/s] integrated desired velocities
+    joint_accelerations: np.ndarray  # [rad/s^2]
+    joint_torques: np.ndarray  # [N m]
+    base_acceleration: np.ndarray  # base_link [m/s^2, rad/s^2], in base_link (Pinocchio's convention)
+    contact_forces: dict[int, np.ndarray]  # stance leg index (0..5) -> ground force on the foot [N], odom
+    levels: list[LevelResult] = field(default_factory=list)
+    task_errors: list[TaskError] = field(default_factory=list)
+    support_margin: float = 0.0  # [m]
+    cycle_time: float = 0.0  # [s]
+    fallback_reason: str = ""  # non-empty when this is the last good command held
+
+    @property
+    def fallback_active(self) -> bool:
+        return bool(self.fallback_reason)
+
+
+class _Layout:
+    """Preallocated level-1 and task matrices for one set of stance feet."""
+
+    def __init__(self, controller: WholeBodyController, stance: tuple[int, ...]) -> None:
+        dyn, cfg = controller.dynamics, controller.config
+        nv, nc, joints = dyn.nv, len(stance), len(dyn.v_index)
+        self.stance = stance
+        self.swing = tuple(i for i in range(len(controller.robot.legs)) if i not in stance)
+        self.n = n = nv + 3 * nc
+        self.contact_jacobian = np.zeros((3 * nc, nv))
+        self.contact_drift = np.zeros(3 * nc)
+        self.equalities = np.zeros((6 + 3 * nc, n))
+        self.equality_targets = np.zeros(6 + 3 * nc)
+        # Inequality rows: friction (4 per foot), torques, joint accelerations, normal forces.
+        self.torque_rows = slice(4 * nc, 4 * nc + joints)
+        self.joint_rows = slice(self.torque_rows.stop, self.torque_rows.stop + joints)
+        normal_rows = slice(self.joint_rows.stop, self.joint_rows.stop + nc)
+        self.inequalities = np.zeros((normal_rows.stop, n))
+        self.lower = np.full(normal_rows.stop, -INFINITY)
+        self.upper = np.full(normal_rows.stop, INFINITY)
+        mu = controller.friction
+        for k in range(nc):
+            fz = nv + 3 * k + 2
+            for axis in range(2):  # -mu' fz <= f_t <= mu' fz, as two one-sided rows
+                row = 4 * k + 2 * axis
+                self.inequalities[row, nv + 3 * k + axis], self.inequalities[row, fz] = 1.0, -mu
+                self.upper[row] = 0.0
+                self.inequalities[row + 1, nv + 3 * k + axis], self.inequalities[row + 1, fz] = 1.0, mu
+                self.lower[row + 1] = 0.0
+        self.inequalities[self.joint_rows.start + np.arange(joints), dyn.v_index] = 1.0
+        self.inequalities[normal_rows.start + np.arange(nc), nv + 2 + 3 * np.arange(nc)] = 1.0
+        self.lower[normal_rows] = cfg.normal_force_min / controller.force_scale
+        self.upper[normal_rows] = cfg.normal_force_max / controller.force_scale
+        self.constraints = PhysicalConstraints(
+            self.equalities, self.equality_targets, self.inequalities, self.lower, self.upper
+        )
+        # Task levels, each task a block of rows.
+        sizes = {
+            "end_effector": 6,
+            "trunk": 6,
+            "swing_feet": 3 * len(self.swing),
+            "posture": joints,
+            "torque": joints,
+            "contact_forces": 3 * nc,
+        }
+        self.levels: list[TaskLevel] = []
+        self.blocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for priority, names in enumerate(cfg.levels, start=2):
+            present = tuple(name for name in names if sizes[name] > 0)
+            if not present:
+                continue
+            rows = sum(sizes[name] for name in present)
+            level = TaskLevel(priority, present, np.zeros((rows, n)), np.zeros(rows))
+            start = 0
+            for name in present:
+                stop = start + sizes[name]
+                self.blocks[name] = (level.matrix[start:stop], level.vector[start:stop])
+                start = stop
+            self.levels.append(level)
+        posture_matrix, _ = self.blocks["posture"]
+        posture_matrix[np.arange(joints), dyn.v_index] = math.sqrt(cfg.tasks["posture"].weight)
+        # Contact forces towards zero; x holds f / f0, so the weight [1/N^2] scales by f0^2.
+        force_matrix, _ = self.blocks["contact_forces"]
+        force_matrix[:, nv:] = math.sqrt(cfg.tasks["contact_forces"].weight) * controller.force_scale * np.eye(3 * nc)
+
+
+class WholeBodyController:
+    def __init__(self, robot: RobotConfig, config: WbcConfig, posture_reference: np.ndarray | None = None) -> None:
+        self.robot = robot
+        self.config = config
+        self.dynamics = WholeBodyDynamics(robot)
+        self.cylinders = CylinderSet(robot)
+        self.solver = HierarchicalQp(make_backend(config.backend), config.regularization)
+        self.joint_lower = np.array([j.lower for j in robot.joints])
+        self.joint_upper = np.array([j.upper for j in robot.joints])
+        middle = 0.5 * (self.joint_lower + self.joint_upper)
+        self.posture_reference = middle if posture_reference is None else np.asarray(posture_reference, dtype=float)
+        self.friction = config.friction_coefficient / math.sqrt(2.0)  # pyramid inscribed in the cone
+        self.force_scale = robot.total_mass() * robot.gravity / len(robot.legs)  # f0 [N]
+        self.failed_solves = 0
+        self._layouts: dict[tuple[int, ...], _Layout] = {}
+        self._last_good: WbcCommand | None = None
+        self._desired_q: np.ndarray | None = None
+        self._desired_v: np.ndarray | None = None
+
+    # Inputs ---------------------------------------------------------------------------
+    def validate(self, state: RobotState, targets: WbcTargets) -> None:
+        """Raise InvalidInputError on non-finite, wrongly sized or out-of-range inputs."""
+        joints = len(self.robot.joints)
+        parts = (
+            state.base_position,
+            state.base_orientation,
+            state.base_linear_velocity,
+            state.base_angular_velocity,
+            state.joint_positions,
+            state.joint_velocities,
+        )
+        sizes = tuple(np.size(p) for p in parts)
+        if sizes != (3, 4, 3, 3, joints, joints):
+            raise InvalidInputError(f"state: expected arrays of sizes (3, 4, 3, 3, {joints}, {joints}), got {sizes}")
+        if len(targets.feet) != len(self.robot.legs):
+            raise InvalidInputError(f"targets.feet: expected {len(self.robot.legs)} feet, got {len(targets.feet)}")
+        values = [*parts]
+        for target in (targets.trunk, targets.end_effector):
+            values += [
+                target.position,
+                target.linear_velocity,
+                target.angular_velocity,
+                target.linear_acceleration,
+                target.angular_acceleration,
+                target.rotation.ravel(),
+            ]
+        for foot in targets.feet:
+            values += [foot.position, foot.velocity, foot.acceleration]
+        flat = np.concatenate(values)
+        if flat.size != sum(sizes) + 2 * 24 + 9 * len(targets.feet):
+            raise InvalidInputError("targets: expected 3-vectors and 3 x 3 rotations")
+        if not np.isfinite(flat).all():
+            raise InvalidInputError("state or targets: non-finite values")
+        quaternion = state.base_orientation
+        if abs(math.sqrt(float(quaternion @ quaternion)) - 1.0) > 1e-3:
+            raise InvalidInputError("state.base_orientation: not a unit quaternion")
+        for name, target in (("trunk", targets.trunk), ("end_effector", targets.end_effector)):
+            if np.abs(target.rotation @ target.rotation.T - np.eye(3)).max() > 1e-6:
+                raise InvalidInputError(f"targets.{name}: rotation is not orthonormal")
+        if sum(f.in_contact for f in targets.feet) < 3:
+            raise InvalidInputError("targets.feet: fewer than three stance feet")
+        if not 0.0 <= targets.payload_mass <= self.robot.payload_max_mass:
+            raise InvalidInputError(
+                f"targets.payload_mass: {targets.payload_mass} kg outside [0, {self.robot.payload_max_mass}] kg"
+            )
+
+    def _layout(self, stance: tuple[int, ...]) -> _Layout:
+        layout = self._layouts.get(stance)
+        if layout is None:
+            layout = self._layouts[stance] = _Layout(self, stance)
+        return layout
+
+    # The cycle ------------------------------------------------------------------------
+    def compute(self, state: RobotState, targets: WbcTargets) -> WbcCommand:
+        """Solve one cycle; raises InvalidInputError or SolverError (see `step`)."""
+        started = time.perf_counter()
+        self.validate(state, targets)
+        dyn, cfg = self.dynamics, self.config
+        dyn.set_payload(targets.payload_mass)
+        q, v = dyn.configuration(state)
+        dyn.update(q, v)
+        layout = self._layout(tuple(i for i, foot in enumerate(targets.feet) if foot.in_contact))
+        nv, actuated, f0 = dyn.nv, dyn.v_index, self.force_scale
+        joint_q, joint_v = q[dyn.q_index], v[actuated]
+        jc, drift = layout.contact_jacobian, layout.contact_drift
+        for k, leg in enumerate(layout.stance):
+            frame = dyn.foot_frames[leg]
+            jc[3 * k : 3 * k + 3] = dyn.frame_jacobian(frame)[:3]
+            drift[3 * k : 3 * k + 3] = dyn.frame_drift(frame)[:3]
+        mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
+        # Level 1: floating-base dynamics and fixed stance feet (equalities) ...
+        eq, eq_target = layout.equalities, layout.equality_targets
+        eq[:6, :nv] = mass[:6]
+        eq[:6, nv:] = -f0 * jc[:, :6].T
+        eq_target[:6] = -nle[:6]
+        eq[6:, :nv] = jc
+        eq_target[6:] = -drift - cfg.contact_damping * (jc @ v)
+        # ... torque bounds and joint limits as acceleration bounds (inequalities).
+        rows = layout.inequalities
+        rows[layout.torque_rows, :nv] = mass[actuated]
+        rows[layout.torque_rows, nv:] = -f0 * jc[:, actuated].T
+        tau_low, tau_high = self.cylinders.torque_limits(joint_q)
+        layout.lower[layout.torque_rows] = tau_low - nle[actuated]
+        layout.upper[layout.torque_rows] = tau_high - nle[actuated]
+        low, high = self._acceleration_bounds(joint_q, joint_v)
+        layout.lower[layout.joint_rows], layout.upper[layout.joint_rows] = low, high
+
+        blocks, tasks = layout.blocks, cfg.tasks
+        errors = [
+            fill_frame_task(
+                *blocks["end_effector"], dyn, dyn.ee_frame, targets.end_effector, tasks["end_effector"], "end_effector"
+            ),
+            fill_frame_task(*blocks["trunk"], dyn, dyn.base_frame, targets.trunk, tasks["trunk"], "trunk"),
+        ]
+        swing_error = 0.0
+        if layout.swing:
+            matrix, vector = blocks["swing_feet"]
+            for k, leg in enumerate(layout.swing):
+                swing_error = max(
+                    swing_error,
+                    fill_foot_task(
+                        matrix[3 * k : 3 * k + 3],
+                        vector[3 * k : 3 * k + 3],
+                        dyn,
+                        dyn.foot_frames[leg],
+                        targets.feet[leg],
+                        tasks["swing_feet"],
+                    ),
+                )
+        errors.append(TaskError("swing_feet", swing_error, 0.0))
+        errors.append(
+            fill_posture_task(blocks["posture"][1], self.posture_reference, joint_q, joint_v, tasks["posture"])
+        )
+        fill_torque_task(*blocks["torque"], dyn, f0 * jc, tasks["torque"])
+
+        x, levels = self.solver.solve(layout.constraints, layout.levels)
+        vdot, forces = x[:nv], f0 * x[nv:]
+        torques = mass[actuated] @ vdot + nle[actuated] - jc[:, actuated].T @ forces
+        if not (np.isfinite(x).all() and np.isfinite(torques).all()):
+            raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
+        joint_vdot = vdot[actuated]
+        desired_q, desired_v = self._integrate(joint_q, joint_v, joint_vdot)
+        feet = [dyn.frame_placement(dyn.foot_frames[leg]).translation for leg in layout.stance]
+        return WbcCommand(
+            joint_positions=desired_q,
+            joint_velocities=desired_v,
+            joint_accelerations=joint_vdot,
+            joint_torques=torques,
+            base_acceleration=vdot[:6],
+            contact_forces={leg: forces[3 * k : 3 * k + 3] for k, leg in enumerate(layout.stance)},
+            levels=levels,
+            task_errors=errors,
+            support_margin=support_margin(dyn.center_of_mass(), feet),
+            cycle_time=time.perf_counter() - started,
+        )
+
+    def _acceleration_bounds(self, joint_q: np.ndarray, joint_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint acceleration bounds that stop each joint inside its position limits within the
+        horizon and keep its speed inside the cylinders' flow limit."""
+        horizon = self.config.limit_horizon
+        speed = self.cylinders.velocity_limits(joint_q)
+        travel = joint_v * horizon
+        low = np.maximum(2.0 * (self.joint_lower - joint_q - travel) / horizon**2, (-speed - joint_v) / horizon)
+        high = np.minimum(2.0 * (self.joint_upper - joint_q - travel) / horizon**2, (speed - joint_v) / horizon)
+        return np.minimum(low, high), np.maximum(low, high)  # past a limit: the braking band stays feasible
+
+    def _integrate(
+        self, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Desired joint state for the hydraulic position loops: integrated from the last
+        desired state, leaking towards the measured one so that it cannot drift away."""
+        dt, leak = self.config.period, self.config.integration_leak
+        if self._desired_q is None or self._desired_v is None:
+            self._desired_q, self._desired_v = joint_q.copy(), joint_v.copy()
+        base_v = (1.0 - leak) * self._desired_v + leak * joint_v
+        base_q = (1.0 - leak) * self._desired_q + leak * joint_q
+        self._desired_v = base_v + joint_vdot * dt
+        self._desired_q = np.clip(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot, self.joint_lower, self.joint_upper)
+        return self._desired_q.copy(), self._desired_v.copy()
+
+    def step(self, state: RobotState, targets: WbcTargets) -> WbcCommand:
+        """One cycle that always returns a finite command: the solution, or on bad input or
+        a failed solve the last good command (the measured posture if there is none)."""
+        try:
+            command = self.compute(state, targets)
+        except (InvalidInputError, SolverError) as error:
+            self.failed_solves += isinstance(error, SolverError)
+            return self.hold(state, str(error))
+        self._last_good = command
+        return command
+
+    def hold(self, state: RobotState | None, reason: str) -> WbcCommand:
+        """The last good command with zero motion, or the measured posture if none yet."""
+        joints = len(self.robot.joints)
+        forces: dict[int, np.ndarray] = {}
+        torques = np.zeros(joints)
+        if self._last_good is not None:
+            positions, torques, forces = (
+                self._last_good.joint_positions,
+                self._last_good.joint_torques,
+                self._last_good.contact_forces,
+            )
+        else:
+            measured = None if state is None else np.asarray(state.joint_positions, dtype=float)
+            usable = measured is not None and measured.shape == (joints,) and np.isfinite(measured).all()
+            positions = measured if usable else self.posture_reference
+        zero = np.zeros(joints)
+        return WbcCommand(
+            joint_positions=np.array(positions, dtype=float),
+            joint_velocities=zero,
+            joint_accelerations=zero.copy(),
+            joint_torques=np.array(torques, dtype=float),
+            base_acceleration=np.zeros(6),
+            contact_forces=dict(forces),
+            fallback_reason=reason,
+        )

@@ -1,0 +1,117 @@
+"""Floating-base dynamics of the robot from Pinocchio, computed once per cycle.
+
+One `update(q, v)` runs two passes (computeAllTerms: mass matrix, nonlinear effects,
+joint Jacobians, centre of mass; forwardKinematics with zero acceleration: the drift
+terms) and frame placements; every frame Jacobian and drift after that is a cheap read.
+The panel is a variable payload rigidly attached to ee_link.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from curtainbot_model.config import RobotConfig
+from curtainbot_model.urdf_generator import build_urdf
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass
+class RobotState:
+    """Measured state. Base twist in base_link (as in nav_msgs/Odometry); joints in the
+    robot config's canonical order."""
+
+    base_position: np.ndarray  # [m] base_link in odom
+    base_orientation: np.ndarray  # unit quaternion (x, y, z, w), base_link in odom
+    base_linear_velocity: np.ndarray  # [m/s] in base_link
+    base_angular_velocity: np.ndarray  # [rad/s] in base_link
+    joint_positions: np.ndarray  # [rad] (24)
+    joint_velocities: np.ndarray  # [rad/s] (24)
+
+
+class WholeBodyDynamics:
+    """Pinocchio model and data of the robot, with name-based index maps."""
+
+    def __init__(self, robot: RobotConfig) -> None:
+        self.robot = robot
+        self.model = pin.buildModelFromXML(build_urdf(robot), pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        self.nv = self.model.nv
+        self.joint_names = robot.joint_names
+        self.q_index = np.array([self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names])
+        self.v_index = np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in self.joint_names])
+        self.foot_frames = tuple(self.model.getFrameId(leg.foot_frame) for leg in robot.legs)
+        self.base_frame = self.model.getFrameId("base_link")
+        self.ee_frame = self.model.getFrameId("ee_link")
+        ee = self.model.frames[self.ee_frame]
+        self._ee_joint = ee.parentJoint
+        self._ee_joint_inertia = self.model.inertias[self._ee_joint].copy()
+        self._panel_placement = ee.placement * pin.SE3(np.eye(3), np.asarray(robot.payload_com_in_ee))
+        self.payload_mass = 0.0
+        self.q = pin.neutral(self.model)
+        self.v = np.zeros(self.nv)
+        self._zero = np.zeros(self.nv)
+        self.mass_matrix = np.zeros((self.nv, self.nv))
+        self._strictly_lower = np.tril_indices(self.nv, -1)
+
+    def set_payload(self, mass: float) -> None:
+        """Carry a panel of `mass` [kg] on ee_link (a 1 m x 1 m x 5 cm plate)."""
+        if mass == self.payload_mass:
+            return
+        inertia = self._ee_joint_inertia
+        if mass > 0.0:
+            panel = pin.Inertia.FromBox(mass, 0.05, 1.0, 1.0)
+            inertia = inertia + self._panel_placement.act(panel)
+        self.model.inertias[self._ee_joint] = inertia
+        self.payload_mass = mass
+
+    def configuration(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio (q, v) of a measured state."""
+        q = self.q
+        q[:3] = state.base_position
+        q[3:7] = state.base_orientation
+        q[self.q_index] = state.joint_positions
+        v = self.v
+        v[:3] = state.base_linear_velocity
+        v[3:6] = state.base_angular_velocity
+        v[self.v_index] = state.joint_velocities
+        return q, v
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """All the cycle's dynamics terms at (q, v)."""
+        pin.computeAllTerms(self.model, self.data, q, v)
+        pin.forwardKinematics(self.model, self.data, q, v, self._zero)
+        pin.updateFramePlacements(self.model, self.data)
+        upper = self.data.M  # CRBA fills the upper triangle
+        self.mass_matrix[:] = upper
+        self.mass_matrix[self._strictly_lower] = upper.T[self._strictly_lower]
+
+    @property
+    def nonlinear_effects(self) -> np.ndarray:
+        """Coriolis, centrifugal and gravity terms h(q, v) [N, N m]."""
+        return self.data.nle
+
+    def frame_jacobian(self, frame: int) -> np.ndarray:
+        """6 x nv Jacobian of a frame, linear rows first, in the world-aligned frame."""
+        return pin.getFrameJacobian(self.model, self.data, frame, LWA)
+
+    def frame_drift(self, frame: int) -> np.ndarray:
+        """Jdot v of a frame (classical acceleration at zero joint acceleration), 6-vector."""
+        return pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector
+
+    def frame_placement(self, frame: int) -> pin.SE3:
+        return self.data.oMf[frame]
+
+    def frame_velocity(self, frame: int) -> np.ndarray:
+        """Twist of a frame (linear, angular) in the world-aligned frame."""
+        return pin.getFrameVelocity(self.model, self.data, frame, LWA).vector
+
+    def center_of_mass(self) -> np.ndarray:
+        """Centre of mass [m] in odom (payload included), as computed by update()."""
+        return self.data.com[0]
+
+    def total_mass(self) -> float:
+        return float(self.data.mass[0])

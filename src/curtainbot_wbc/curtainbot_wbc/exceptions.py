@@ -1,0 +1,24 @@
+"""Exceptions of the whole-body controller: one root, subclasses carrying what failed."""
+
+from __future__ import annotations
+
+
+class WbcError(Exception):
+    """Root of every error raised by curtainbot_wbc."""
+
+
+class WbcConfigError(WbcError):
+    """wbc.yaml is malformed (names the offending key and the valid choices)."""
+
+
+class InvalidInputError(WbcError):
+    """A state or target is non-finite, wrongly sized or out of range."""
+
+
+class SolverError(WbcError):
+    """The QP backend failed on a level; carries the level and the backend's status."""
+
+    def __init__(self, message: str, level: int, status: str) -> None:
+        super().__init__(message)
+        self.level = level
+        self.status = status

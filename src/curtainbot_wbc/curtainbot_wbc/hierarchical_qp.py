@@ -1,0 +1,146 @@
+"""Strict (lexicographic) priorities, solved level by level in shrinking null spaces.
+
+Level 1 is the hard physical constraint set: its equalities E x = e are eliminated once
+(x = x0 + Z z, Z an orthonormal null-space basis from a QR of E'), its inequalities stay
+as rows C x in [lo, hi]. Each task level k is a weighted least-squares problem over the
+level's rows, min |A_k x - b_k|^2 + eps |z|^2 (weights already in the rows), subject to the
+inequalities. Its optimal task value A_k x* is unique, so the next levels search only
+where it is held: x moves to x*, and Z shrinks to Z N with N the null space of A_k Z.
+That is exact: a lower level can never worsen a higher one, and an infeasible level
+keeps its residual (its slack) instead of failing. The QPs have only inequality rows,
+mostly inactive, which is what keeps the active-set backend fast. A failed solve drops
+that level and those below it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg.lapack import dgeqrf, dorgqr, dtrtrs
+
+from curtainbot_wbc.exceptions import SolverError
+
+RANK_TOLERANCE = 1e-9  # |R_ii| below this (relative) makes level 1's equalities singular
+ROW_TOLERANCE = 1e-20  # squared norm below which a reduced inequality row cannot move
+FEASIBILITY = 1e-7  # slack on the inequality bounds: the backend solves to PRIMAL_TOLERANCE
+
+
+@dataclass
+class PhysicalConstraints:
+    """Level 1: equalities E x = e and inequality rows lo <= C x <= hi (bounds included)."""
+
+    equalities: np.ndarray
+    equality_targets: np.ndarray
+    inequalities: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+@dataclass
+class TaskLevel:
+    """One priority level: stacked, already weighted rows A x = b of its tasks."""
+
+    priority: int
+    tasks: tuple[str, ...]
+    matrix: np.ndarray
+    vector: np.ndarray
+
+
+@dataclass
+class LevelResult:
+    priority: int
+    tasks: tuple[str, ...]
+    solved: bool
+    solve_time: float  # [s]
+    slack_norm: float = 0.0  # weighted residual norm of the level's rows at the final x
+
+
+def complete_qr(matrix_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, R) of an n x m matrix (m <= n): Q the complete n x n orthogonal factor, R the
+    m x m triangle. LAPACK's unpivoted QR: ~15x faster than an SVD at this size here."""
+    qr, tau, _, _ = dgeqrf(matrix_t)
+    n, m = qr.shape
+    full = np.zeros((n, n))
+    full[:, :m] = qr
+    q, _, _ = dorgqr(full, tau)
+    return q, qr[:m]
+
+
+def null_space(matrix: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of a subspace of the null space of `matrix` (k x d): the
+    exact null space when the rows are independent. With dependent rows it is the
+    complement of their QR span, a smaller subspace: lower levels then lose that freedom,
+    but a higher level can still never be worsened."""
+    k, d = matrix.shape
+    if k == 0:
+        return np.eye(d)
+    if k >= d:
+        return np.zeros((d, 0))
+    return complete_qr(matrix.T)[0][:, k:]
+
+
+class HierarchicalQp:
+    """Cascade of inequality-constrained least-squares QPs on one backend."""
+
+    def __init__(self, backend, regularization: float) -> None:
+        self.backend = backend
+        self.regularization = regularization
+
+    def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
+        """x and one result per level. Raises SolverError when level 1 is singular or
+        infeasible or when the first task level fails."""
+        started = time.perf_counter()
+        equalities = constraints.equalities
+        m = equalities.shape[0]
+        q, r = complete_qr(equalities.T)  # E = R' Q1'
+        diagonal = np.abs(np.diagonal(r))
+        if diagonal.min() <= RANK_TOLERANCE * max(1.0, diagonal.max()):
+            raise SolverError("level 1 is singular: dependent contact or dynamics rows", 1, "singular")
+        y, _ = dtrtrs(r, constraints.equality_targets, trans=1)  # R' y = e
+        x = q[:, :m] @ y
+        basis = q[:, m:]
+        reduced_rows = constraints.inequalities @ basis
+        current = constraints.inequalities @ x
+        results: list[LevelResult] = []
+        solved_any = False
+        elapsed_setup = time.perf_counter() - started
+        for index, level in enumerate(levels):
+            level_started = time.perf_counter()
+            if basis.shape[1] == 0:  # no freedom left: the level keeps its residual
+                results.append(LevelResult(level.priority, level.tasks, True, 0.0))
+                continue
+            projected = level.matrix @ basis
+            hessian = projected.T @ projected
+            hessian.flat[:: hessian.shape[0] + 1] += self.regularization
+            gradient = projected.T @ (level.matrix @ x - level.vector)
+            # Rows the remaining freedom cannot move are left out (they hold already); the
+            # others get a feasibility tolerance, since the current x sits on its active bounds.
+            movable = np.einsum("ij,ij->i", reduced_rows, reduced_rows) > ROW_TOLERANCE
+            try:
+                step = self.backend.solve(
+                    hessian,
+                    gradient,
+                    reduced_rows[movable],
+                    constraints.lower[movable] - current[movable] - FEASIBILITY,
+                    constraints.upper[movable] - current[movable] + FEASIBILITY,
+                    level.priority,
+                )
+            except SolverError:
+                results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
+                if not solved_any:
+                    raise
+                break
+            solved_any = True
+            x = x + basis @ step
+            current = current + reduced_rows @ step
+            if index + 1 < len(levels):
+                shrink = null_space(projected)
+                basis = basis @ shrink
+                reduced_rows = reduced_rows @ shrink
+            spent = time.perf_counter() - level_started + (elapsed_setup if index == 0 else 0.0)
+            results.append(LevelResult(level.priority, level.tasks, True, spent))
+        for result, level in zip(results, levels):
+            result.slack_norm = float(np.linalg.norm(level.matrix @ x - level.vector))
+        return x, results

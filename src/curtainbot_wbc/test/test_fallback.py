@@ -1,0 +1,59 @@
+"""Bad input and failed solves never produce a non-finite command: the last good command
+is held, the reason reported, failed solves counted."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from curtainbot_wbc.dynamics import RobotState
+
+
+def _finite(command) -> bool:
+    arrays = (command.joint_positions, command.joint_velocities, command.joint_accelerations, command.joint_torques)
+    return all(np.all(np.isfinite(a)) for a in arrays)
+
+
+def test_non_finite_state_holds_the_last_good_command(make_controller, standing_state, rest_targets) -> None:
+    controller = make_controller()
+    targets = rest_targets(controller, standing_state, 0.0)
+    good = controller.step(standing_state, targets)
+    bad_state = dataclasses.replace(standing_state, joint_velocities=np.full(24, np.nan))
+    held = controller.step(bad_state, targets)
+    assert held.fallback_active and "non-finite" in held.fallback_reason
+    assert _finite(held)
+    np.testing.assert_array_equal(held.joint_positions, good.joint_positions)
+    np.testing.assert_array_equal(held.joint_velocities, 0.0)
+    assert controller.failed_solves == 0  # bad input is not a failed solve
+
+
+def test_bad_targets_are_rejected_with_the_reason(make_controller, standing_state, rest_targets) -> None:
+    controller = make_controller()
+    targets = rest_targets(controller, standing_state, 0.0)
+    targets.end_effector.position = np.array([np.inf, 0.0, 1.0])
+    assert "non-finite" in controller.step(standing_state, targets).fallback_reason
+    targets = rest_targets(controller, standing_state, 150.0)
+    assert "payload_mass" in controller.step(standing_state, targets).fallback_reason
+    targets = rest_targets(controller, standing_state, 0.0, swing=(0, 1, 2, 3))
+    assert "fewer than three stance feet" in controller.step(standing_state, targets).fallback_reason
+    wrong = RobotState(
+        standing_state.base_position,
+        standing_state.base_orientation,
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros(23),
+        np.zeros(24),
+    )
+    command = controller.step(wrong, targets)
+    assert "expected arrays of sizes" in command.fallback_reason and _finite(command)
+
+
+def test_infeasible_physics_is_a_failed_solve_and_holds(make_controller, standing_state, rest_targets) -> None:
+    """Normal forces forced above what the weight can balance: level 1 has no solution."""
+    controller = make_controller(normal_force_min=1.0e5, normal_force_max=2.0e5)
+    command = controller.step(standing_state, rest_targets(controller, standing_state, 0.0))
+    assert command.fallback_active and "level" in command.fallback_reason
+    assert controller.failed_solves == 1
+    assert _finite(command)
+    np.testing.assert_array_equal(command.joint_positions, standing_state.joint_positions)  # measured posture held
