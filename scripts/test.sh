@@ -13,7 +13,12 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
 
 cd "$WS"
-mapfile -t suites < <(ls -d src/*/test tests 2>/dev/null)
+# With a path as first argument, run just that; otherwise every suite (extra args go to pytest).
+if [[ $# -gt 0 && -e "$1" ]]; then
+  suites=()
+else
+  mapfile -t suites < <(ls -d src/*/test tests 2>/dev/null)
+fi
 set +e
 python -m pytest "${suites[@]}" "$@"
 status=$?

@@ -20,5 +20,5 @@ setup(
     description="curtainbot_wbc",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["wbc = curtainbot_wbc.wbc_node:main"]},
 )

@@ -1,0 +1,165 @@
+"""The `wbc` node: the whole-body controller at a fixed rate.
+
+Subscribes to the planner's targets (trunk_target, end_effector_target,
+swing_foot_targets) and the state (joint_states, base_state); publishes joint_commands,
+wbc_status and diagnostics every cycle. Inputs that are missing, stale (stamp older than
+stale_timeout on the node's clock, sim time included) or invalid hold the last safe
+posture; the reason is logged once per episode and reported on wbc_status and
+diagnostics. The solve itself never produces a non-finite command (the core falls back).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_wbc import conversions
+from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
+from curtainbot_wbc.controller import WholeBodyController
+from curtainbot_wbc.exceptions import InvalidInputError, WbcError
+
+INPUTS = ("trunk_target", "end_effector_target", "swing_foot_targets", "joint_states", "base_state")
+
+
+class WbcNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("wbc", **kwargs)
+        robot_path = self.declare_parameter("robot_config", "").value or str(default_config_path())
+        wbc_path = self.declare_parameter("wbc_config", "").value or str(default_wbc_config_path())
+        self.robot = load_robot_config(Path(robot_path))
+        config = load_wbc_config(Path(wbc_path))
+        rate = float(self.declare_parameter("rate", config.rate).value)
+        stale = float(self.declare_parameter("stale_timeout", config.stale_timeout).value)
+        if rate <= 0.0 or stale <= 0.0:
+            raise WbcError(f"rate ({rate}) and stale_timeout ({stale}) must be positive")
+        self.config = dataclasses.replace(config, rate=rate, stale_timeout=stale)
+        self.controller = WholeBodyController(self.robot, self.config)
+        self.leg_names = tuple(leg.name for leg in self.robot.legs)
+        self.joint_index = conversions.JointStateIndex(self.robot.joint_names)
+        self.weights = {name: gains.weight for name, gains in self.config.tasks.items()}
+        self.latest: dict[str, object] = dict.fromkeys(INPUTS)
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, message_type in zip(
+            INPUTS, (TrunkTarget, EndEffectorTarget, SwingFootTargets, JointState, Odometry)
+        ):
+            self.create_subscription(message_type, topic, lambda msg, t=topic: self.latest.__setitem__(t, msg), qos)
+        self.command_publisher = self.create_publisher(JointCommand, "joint_commands", qos)
+        self.status_publisher = self.create_publisher(WbcStatus, "wbc_status", qos)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self._episode_reason = ""
+        self._posture_initialized = False
+        self._diagnostics_every = max(1, round(rate / 2.0))  # 2 Hz, and at every change of episode
+        self._cycle = 0
+        self.create_timer(1.0 / rate, self.control_callback)
+        self.get_logger().info(f"wbc at {rate:.0f} Hz, levels {self.config.levels}, backend {self.config.backend}")
+
+    def _input_problem(self, now: float) -> str:
+        """Why the inputs cannot be used this cycle ('' when they can)."""
+        for topic in INPUTS:
+            msg = self.latest[topic]
+            if msg is None:
+                return f"no {topic} received yet"
+            age = now - conversions.stamp_seconds(msg.header.stamp)
+            if abs(age) > self.config.stale_timeout:
+                return f"{topic} is stale ({age:.3f} s old, limit {self.config.stale_timeout} s)"
+        return ""
+
+    def control_callback(self) -> None:
+        now_msg = self.get_clock().now().to_msg()
+        problem = self._input_problem(conversions.stamp_seconds(now_msg))
+        state = None
+        if not problem:
+            try:
+                state = conversions.robot_state(
+                    self.latest["base_state"], self.latest["joint_states"], self.joint_index
+                )
+                targets = conversions.targets(
+                    self.latest["trunk_target"],
+                    self.latest["end_effector_target"],
+                    self.latest["swing_foot_targets"],
+                    self.leg_names,
+                )
+            except InvalidInputError as error:
+                problem = str(error)
+        if problem:
+            command = self.controller.hold(state, problem)
+        else:
+            if not self._posture_initialized:  # the posture task keeps the posture the robot started in
+                self.controller.posture_reference = state.joint_positions.copy()
+                self._posture_initialized = True
+            command = self.controller.step(state, targets)
+        changed = self._report_episode(command.fallback_reason)
+        self.command_publisher.publish(conversions.joint_command(command, self.robot.joint_names, now_msg))
+        self.status_publisher.publish(
+            conversions.wbc_status(
+                command,
+                self.leg_names,
+                self.config.levels,
+                self.weights,
+                self.controller.friction,
+                self.controller.failed_solves,
+                now_msg,
+            )
+        )
+        self._cycle += 1
+        if changed or self._cycle % self._diagnostics_every == 0:
+            self._publish_diagnostics(command, now_msg)
+
+    def _report_episode(self, reason: str) -> bool:
+        """Log a fallback once when it starts and once when it ends; True on a change."""
+        changed = bool(reason) != bool(self._episode_reason)
+        if reason and not self._episode_reason:
+            self.get_logger().warning(f"holding the last safe posture: {reason}")
+        elif not reason and self._episode_reason:
+            self.get_logger().info("inputs valid again: controlling")
+        self._episode_reason = reason
+        return changed
+
+    def _publish_diagnostics(self, command, stamp) -> None:
+        status = DiagnosticStatus(name="wbc: control", hardware_id="curtainbot")
+        failed = any(not level.solved for level in command.levels)
+        if command.fallback_active:
+            status.level, status.message = DiagnosticStatus.WARN, command.fallback_reason
+        elif failed:
+            status.level, status.message = DiagnosticStatus.WARN, "a lower priority level failed and was dropped"
+        else:
+            status.level, status.message = DiagnosticStatus.OK, "controlling"
+        status.values = [
+            KeyValue(key="cycle_time_s", value=f"{command.cycle_time:.6f}"),
+            KeyValue(key="failed_solves", value=str(self.controller.failed_solves)),
+            KeyValue(key="support_margin_m", value=f"{command.support_margin:.4f}"),
+        ]
+        array = DiagnosticArray()
+        array.header.stamp = stamp
+        array.status = [status]
+        self.diagnostics_publisher.publish(array)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = WbcNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

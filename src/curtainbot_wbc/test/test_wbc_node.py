@@ -1,0 +1,168 @@
+"""The wbc node over real DDS on localhost: commands at its rate from valid inputs, hold
+with a reported reason on stale or non-finite inputs, recovery, and it keeps running."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from curtainbot_msgs.msg import EndEffectorTarget, FootTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_wbc.wbc_node import WbcNode
+
+RATE = 100.0  # [Hz] lighter than the 500 Hz default on a shared 2-core machine
+
+
+def _pose(msg, placement) -> None:
+    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in placement.translation)
+    w, x, y, z = _quaternion(placement.rotation)
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
+
+
+def _quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    w = math.sqrt(max(0.0, 1.0 + np.trace(rotation))) / 2.0
+    return (
+        w,
+        (rotation[2, 1] - rotation[1, 2]) / (4 * w),
+        (rotation[0, 2] - rotation[2, 0]) / (4 * w),
+        (rotation[1, 0] - rotation[0, 1]) / (4 * w),
+    )
+
+
+class InputPublisher:
+    """Publishes a standing robot's state and at-rest targets, stamped now."""
+
+    def __init__(self, node, controller, state, targets, joint_names) -> None:
+        self.node, self.state, self.joint_names = node, state, joint_names
+        self.publishers = {
+            "joint_states": node.create_publisher(JointState, "joint_states", 1),
+            "base_state": node.create_publisher(Odometry, "base_state", 1),
+            "trunk_target": node.create_publisher(TrunkTarget, "trunk_target", 1),
+            "end_effector_target": node.create_publisher(EndEffectorTarget, "end_effector_target", 1),
+            "swing_foot_targets": node.create_publisher(SwingFootTargets, "swing_foot_targets", 1),
+        }
+        dyn = controller.dynamics
+        self.trunk, self.ee = TrunkTarget(), EndEffectorTarget()
+        self.trunk.header.frame_id = self.ee.header.frame_id = "odom"
+        _pose(self.trunk.pose, dyn.frame_placement(dyn.base_frame))
+        _pose(self.ee.pose, dyn.frame_placement(dyn.ee_frame))
+        self.feet = SwingFootTargets()
+        self.feet.header.frame_id = "odom"
+        self.feet.feet = []
+        for i, foot in enumerate(targets.feet):
+            entry = FootTarget(leg_name=f"leg{i + 1}", in_contact=True)
+            entry.position.x, entry.position.y, entry.position.z = (float(v) for v in foot.position)
+            self.feet.feet.append(entry)
+        self.joint_velocity = [0.0] * len(joint_names)
+
+    def publish(self, topics=None) -> None:
+        stamp = self.node.get_clock().now().to_msg()
+        joints = JointState(
+            name=list(self.joint_names),
+            position=self.state.joint_positions.tolist(),
+            velocity=list(self.joint_velocity),
+        )
+        base = Odometry()
+        base.header.frame_id, base.child_frame_id = "odom", "base_link"
+        base.pose.pose.position.z = float(self.state.base_position[2])
+        base.pose.pose.orientation.w = 1.0
+        messages = {
+            "joint_states": joints,
+            "base_state": base,
+            "trunk_target": self.trunk,
+            "end_effector_target": self.ee,
+            "swing_foot_targets": self.feet,
+        }
+        for topic, msg in messages.items():
+            if topics is None or topic in topics:
+                msg.header.stamp = stamp
+                self.publishers[topic].publish(msg)
+
+
+@pytest.fixture
+def graph(make_controller, standing_state, rest_targets, robot):
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    wbc = WbcNode(
+        context=context, parameter_overrides=[Parameter("rate", value=RATE), Parameter("stale_timeout", value=0.2)]
+    )
+    driver = rclpy.create_node("test_driver", context=context)
+    executor.add_node(wbc)
+    executor.add_node(driver)
+    controller = make_controller()
+    inputs = InputPublisher(
+        driver, controller, standing_state, rest_targets(controller, standing_state), robot.joint_names
+    )
+    received = {"commands": [], "status": [], "diagnostics": []}
+    driver.create_subscription(JointCommand, "joint_commands", received["commands"].append, 10)
+    driver.create_subscription(WbcStatus, "wbc_status", received["status"].append, 10)
+    driver.create_subscription(DiagnosticArray, "diagnostics", received["diagnostics"].append, 10)
+    try:
+        yield executor, inputs, received, robot
+    finally:
+        executor.shutdown()
+        wbc.destroy_node()
+        driver.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def _run(executor, inputs, seconds: float, topics=None, every: float = 0.02) -> None:
+    deadline = time.monotonic() + seconds
+    next_publish = 0.0
+    while time.monotonic() < deadline:
+        if time.monotonic() >= next_publish:
+            inputs.publish(topics)
+            next_publish = time.monotonic() + every
+        executor.spin_once(timeout_sec=0.005)
+
+
+@pytest.mark.timeout(60)
+def test_commands_from_valid_inputs_then_hold_on_stale_then_recover(graph) -> None:
+    executor, inputs, received, robot = graph
+    _run(executor, inputs, 1.5)
+    good = [s for s in received["status"] if not s.fallback_active]
+    assert len(good) >= 20, [s.fallback_reason for s in received["status"][-3:]]
+    status, command = good[-1], received["commands"][-1]
+    assert list(command.name) == list(robot.joint_names)
+    assert all(math.isfinite(v) for v in command.position + command.effort)
+    weight = robot.total_mass() * robot.gravity
+    assert sum(f.force.z for f in status.contact_forces) == pytest.approx(weight, rel=5e-3)
+    assert [level.priority for level in status.levels] == [2, 3, 4]
+    assert {e.name for e in status.task_errors} >= {"end_effector", "trunk", "posture"}
+    assert status.support_margin > 0.5
+    # The state stops: after the stale timeout the node holds and says why.
+    count = len(received["status"])
+    _run(executor, inputs, 0.8, topics={"trunk_target", "end_effector_target", "swing_foot_targets"})
+    stale = received["status"][count:]
+    assert stale and stale[-1].fallback_active and "stale" in stale[-1].fallback_reason
+    held = received["commands"][-1]
+    np.testing.assert_allclose(held.position, command.position, atol=1e-3)
+    assert all(v == 0.0 for v in held.velocity)
+    assert any(d.status and d.status[0].level == DiagnosticStatus.WARN for d in received["diagnostics"])
+    # Fresh state again: control resumes.
+    count = len(received["status"])
+    _run(executor, inputs, 0.8)
+    assert not received["status"][-1].fallback_active
+
+
+@pytest.mark.timeout(60)
+def test_non_finite_state_is_rejected_and_the_node_keeps_running(graph) -> None:
+    executor, inputs, received, _ = graph
+    _run(executor, inputs, 0.8)
+    inputs.joint_velocity = [float("nan")] * len(inputs.joint_names)
+    _run(executor, inputs, 0.5)
+    assert received["status"][-1].fallback_active and "non-finite" in received["status"][-1].fallback_reason
+    assert all(math.isfinite(v) for v in received["commands"][-1].position)
+    inputs.joint_velocity = [0.0] * len(inputs.joint_names)
+    _run(executor, inputs, 0.5)
+    assert not received["status"][-1].fallback_active
