@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgeqrf, dorgqr, dtrtrs
+from scipy.linalg.lapack import dgeqrf, dorgqr, dposv, dtrtrs
 
 from curtainbot_wbc.exceptions import SolverError
 
@@ -88,6 +88,18 @@ class HierarchicalQp:
         self.backend = backend
         self.regularization = regularization
 
+    @staticmethod
+    def _unconstrained_step(
+        hessian: np.ndarray, gradient: np.ndarray, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> np.ndarray | None:
+        """The unconstrained optimum (one Cholesky solve) when it violates no inequality row:
+        then it is the QP's optimum too. This is the common case (no inequality active)."""
+        _, step, info = dposv(hessian, -gradient)
+        if info != 0:
+            return None
+        moved = rows @ step
+        return step if np.all(moved >= lower) and np.all(moved <= upper) else None
+
     def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
         """x and one result per level. Raises SolverError when level 1 is singular or
         infeasible or when the first task level fails."""
@@ -115,18 +127,16 @@ class HierarchicalQp:
             hessian = projected.T @ projected
             hessian.flat[:: hessian.shape[0] + 1] += self.regularization
             gradient = projected.T @ (level.matrix @ x - level.vector)
-            # Rows the remaining freedom cannot move are left out (they hold already); the
-            # others get a feasibility tolerance, since the current x sits on its active bounds.
-            movable = np.einsum("ij,ij->i", reduced_rows, reduced_rows) > ROW_TOLERANCE
+            lower = constraints.lower - current - FEASIBILITY  # tolerance: x sits on its active bounds
+            upper = constraints.upper - current + FEASIBILITY
             try:
-                step = self.backend.solve(
-                    hessian,
-                    gradient,
-                    reduced_rows[movable],
-                    constraints.lower[movable] - current[movable] - FEASIBILITY,
-                    constraints.upper[movable] - current[movable] + FEASIBILITY,
-                    level.priority,
-                )
+                step = self._unconstrained_step(hessian, gradient, reduced_rows, lower, upper)
+                if step is None:
+                    # Rows the remaining freedom cannot move are left out (they hold already).
+                    movable = np.einsum("ij,ij->i", reduced_rows, reduced_rows) > ROW_TOLERANCE
+                    step = self.backend.solve(
+                        hessian, gradient, reduced_rows[movable], lower[movable], upper[movable], level.priority
+                    )
             except SolverError:
                 results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
                 if not solved_any:

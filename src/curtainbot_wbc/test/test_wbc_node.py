@@ -166,3 +166,56 @@ def test_non_finite_state_is_rejected_and_the_node_keeps_running(graph) -> None:
     inputs.joint_velocity = [0.0] * len(inputs.joint_names)
     _run(executor, inputs, 0.5)
     assert not received["status"][-1].fallback_active
+
+
+@pytest.mark.timeout(60)
+def test_sim_time_drives_the_control_rate(make_controller, standing_state, rest_targets, robot) -> None:
+    """With use_sim_time the node cycles on /clock: no clock, no cycles; 0.5 s of sim time,
+    about 0.5 s x rate cycles, however fast the clock is published."""
+    from rosgraph_msgs.msg import Clock
+
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    wbc = WbcNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("rate", value=RATE),
+            Parameter("stale_timeout", value=0.2),
+            Parameter("use_sim_time", value=True),
+        ],
+    )
+    sim = rclpy.create_node("test_sim", context=context, parameter_overrides=[Parameter("use_sim_time", value=True)])
+    executor.add_node(wbc)
+    executor.add_node(sim)
+    try:
+        clock_publisher = sim.create_publisher(Clock, "/clock", 10)
+        controller = make_controller()
+        inputs = InputPublisher(
+            sim, controller, standing_state, rest_targets(controller, standing_state), robot.joint_names
+        )
+        commands: list = []
+        sim.create_subscription(JointCommand, "joint_commands", commands.append, 100)
+        deadline = time.monotonic() + 0.5
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        assert commands == []  # no /clock yet: sim time stands still
+        for step in range(1, 51):  # 0.5 s of sim time in 10 ms steps, as fast as it goes
+            message = Clock()
+            message.clock.sec, message.clock.nanosec = divmod(step * 10_000_000, 1_000_000_000)
+            clock_publisher.publish(message)
+            for _ in range(5):
+                executor.spin_once(timeout_sec=0.002)
+            inputs.publish()
+            for _ in range(5):
+                executor.spin_once(timeout_sec=0.002)
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        assert 30 <= len(commands) <= 55
+        assert commands[-1].header.stamp.sec * 1e9 + commands[-1].header.stamp.nanosec <= 0.5e9 + 1
+    finally:
+        executor.shutdown()
+        wbc.destroy_node()
+        sim.destroy_node()
+        rclpy.shutdown(context=context)
