@@ -39,6 +39,8 @@ from curtainbot_wbc.tasks import (
     fill_torque_task,
 )
 
+IDENTITY_3 = np.eye(3)
+
 
 @dataclass
 class WbcTargets:
@@ -151,6 +153,7 @@ class WholeBodyController:
         self.friction = config.friction_coefficient / math.sqrt(2.0)  # pyramid inscribed in the cone
         self.force_scale = robot.total_mass() * robot.gravity / len(robot.legs)  # f0 [N]
         self.failed_solves = 0
+        self._input_size = 13 + 2 * len(robot.joints) + 2 * 24 + 9 * len(robot.legs)
         self._layouts: dict[tuple[int, ...], _Layout] = {}
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
@@ -159,44 +162,53 @@ class WholeBodyController:
     # Inputs ---------------------------------------------------------------------------
     def validate(self, state: RobotState, targets: WbcTargets) -> None:
         """Raise InvalidInputError on non-finite, wrongly sized or out-of-range inputs."""
+        feet = targets.feet
+        if len(feet) != len(self.robot.legs):
+            raise InvalidInputError(f"targets.feet: expected {len(self.robot.legs)} feet, got {len(feet)}")
+        trunk, ee = targets.trunk, targets.end_effector
+        try:
+            flat = np.concatenate(
+                (
+                    state.base_position,
+                    state.base_orientation,
+                    state.base_linear_velocity,
+                    state.base_angular_velocity,
+                    state.joint_positions,
+                    state.joint_velocities,
+                    trunk.position,
+                    trunk.linear_velocity,
+                    trunk.angular_velocity,
+                    trunk.linear_acceleration,
+                    trunk.angular_acceleration,
+                    trunk.rotation.ravel(),
+                    ee.position,
+                    ee.linear_velocity,
+                    ee.angular_velocity,
+                    ee.linear_acceleration,
+                    ee.angular_acceleration,
+                    ee.rotation.ravel(),
+                    *[f.position for f in feet],
+                    *[f.velocity for f in feet],
+                    *[f.acceleration for f in feet],
+                )
+            )
+        except (ValueError, AttributeError) as error:
+            raise InvalidInputError(f"state or targets: malformed arrays ({error})") from error
         joints = len(self.robot.joints)
-        parts = (
-            state.base_position,
-            state.base_orientation,
-            state.base_linear_velocity,
-            state.base_angular_velocity,
-            state.joint_positions,
-            state.joint_velocities,
-        )
-        sizes = tuple(np.size(p) for p in parts)
-        if sizes != (3, 4, 3, 3, joints, joints):
-            raise InvalidInputError(f"state: expected arrays of sizes (3, 4, 3, 3, {joints}, {joints}), got {sizes}")
-        if len(targets.feet) != len(self.robot.legs):
-            raise InvalidInputError(f"targets.feet: expected {len(self.robot.legs)} feet, got {len(targets.feet)}")
-        values = [*parts]
-        for target in (targets.trunk, targets.end_effector):
-            values += [
-                target.position,
-                target.linear_velocity,
-                target.angular_velocity,
-                target.linear_acceleration,
-                target.angular_acceleration,
-                target.rotation.ravel(),
-            ]
-        for foot in targets.feet:
-            values += [foot.position, foot.velocity, foot.acceleration]
-        flat = np.concatenate(values)
-        if flat.size != sum(sizes) + 2 * 24 + 9 * len(targets.feet):
-            raise InvalidInputError("targets: expected 3-vectors and 3 x 3 rotations")
+        if flat.size != self._input_size or state.joint_positions.size != joints or state.base_orientation.size != 4:
+            raise InvalidInputError(
+                f"state or targets: expected {joints} joints, 3-vectors, a quaternion and 3 x 3 rotations "
+                f"({self._input_size} values), got {flat.size} values"
+            )
         if not np.isfinite(flat).all():
             raise InvalidInputError("state or targets: non-finite values")
         quaternion = state.base_orientation
         if abs(math.sqrt(float(quaternion @ quaternion)) - 1.0) > 1e-3:
             raise InvalidInputError("state.base_orientation: not a unit quaternion")
-        for name, target in (("trunk", targets.trunk), ("end_effector", targets.end_effector)):
-            if np.abs(target.rotation @ target.rotation.T - np.eye(3)).max() > 1e-6:
+        for name, rotation in (("trunk", trunk.rotation), ("end_effector", ee.rotation)):
+            if np.abs(rotation @ rotation.T - IDENTITY_3).max() > 1e-6:
                 raise InvalidInputError(f"targets.{name}: rotation is not orthonormal")
-        if sum(f.in_contact for f in targets.feet) < 3:
+        if sum(f.in_contact for f in feet) < 3:
             raise InvalidInputError("targets.feet: fewer than three stance feet")
         if not 0.0 <= targets.payload_mass <= self.robot.payload_max_mass:
             raise InvalidInputError(

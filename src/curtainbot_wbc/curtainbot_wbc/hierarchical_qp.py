@@ -18,11 +18,10 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgeqrf, dorgqr, dposv, dtrtrs
+from scipy.linalg.lapack import dgeqrf, dorgqr, dposv
 
 from curtainbot_wbc.exceptions import SolverError
 
-RANK_TOLERANCE = 1e-9  # |R_ii| below this (relative) makes level 1's equalities singular
 ROW_TOLERANCE = 1e-20  # squared norm below which a reduced inequality row cannot move
 FEASIBILITY = 1e-7  # slack on the inequality bounds: the backend solves to PRIMAL_TOLERANCE
 
@@ -62,9 +61,9 @@ def complete_qr(matrix_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     m x m triangle. LAPACK's unpivoted QR: ~15x faster than an SVD at this size here."""
     qr, tau, _, _ = dgeqrf(matrix_t)
     n, m = qr.shape
-    full = np.zeros((n, n))
+    full = np.zeros((n, n), order="F")
     full[:, :m] = qr
-    q, _, _ = dorgqr(full, tau)
+    q, _, _ = dorgqr(full, tau, overwrite_a=1)
     return q, qr[:m]
 
 
@@ -87,70 +86,72 @@ class HierarchicalQp:
     def __init__(self, backend, regularization: float) -> None:
         self.backend = backend
         self.regularization = regularization
+        self._regularizers: dict[int, np.ndarray] = {}
 
-    @staticmethod
-    def _unconstrained_step(
-        hessian: np.ndarray, gradient: np.ndarray, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray
-    ) -> np.ndarray | None:
-        """The unconstrained optimum (one Cholesky solve) when it violates no inequality row:
-        then it is the QP's optimum too. This is the common case (no inequality active)."""
-        _, step, info = dposv(hessian, -gradient)
-        if info != 0:
-            return None
-        moved = rows @ step
-        return step if np.all(moved >= lower) and np.all(moved <= upper) else None
+    def _regularizer(self, size: int) -> np.ndarray:
+        matrix = self._regularizers.get(size)
+        if matrix is None:
+            matrix = self._regularizers[size] = self.regularization * np.eye(size)
+        return matrix
 
     def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
         """x and one result per level. Raises SolverError when level 1 is singular or
         infeasible or when the first task level fails."""
         started = time.perf_counter()
-        equalities = constraints.equalities
-        m = equalities.shape[0]
-        q, r = complete_qr(equalities.T)  # E = R' Q1'
-        diagonal = np.abs(np.diagonal(r))
-        if diagonal.min() <= RANK_TOLERANCE * max(1.0, diagonal.max()):
+        equalities, targets = constraints.equalities, constraints.equality_targets
+        # Particular solution x0 = E' (E E')^-1 e (E has full row rank unless contacts are
+        # degenerate: then the Cholesky factorization fails), null space from a QR of E'.
+        _, y, info = dposv(equalities @ equalities.T, targets)
+        if info != 0:
             raise SolverError("level 1 is singular: dependent contact or dynamics rows", 1, "singular")
-        y, _ = dtrtrs(r, constraints.equality_targets, trans=1)  # R' y = e
-        x = q[:, :m] @ y
-        basis = q[:, m:]
-        reduced_rows = constraints.inequalities @ basis
+        x = equalities.T @ y
+        basis = complete_qr(equalities.T)[0][:, equalities.shape[0] :]
+        rows = constraints.inequalities @ basis
         current = constraints.inequalities @ x
+        lower = constraints.lower - FEASIBILITY  # tolerance: x sits on its active bounds
+        upper = constraints.upper + FEASIBILITY
         results: list[LevelResult] = []
-        solved_any = False
-        elapsed_setup = time.perf_counter() - started
+        elapsed = time.perf_counter() - started
         for index, level in enumerate(levels):
             level_started = time.perf_counter()
             if basis.shape[1] == 0:  # no freedom left: the level keeps its residual
                 results.append(LevelResult(level.priority, level.tasks, True, 0.0))
                 continue
             projected = level.matrix @ basis
-            hessian = projected.T @ projected
-            hessian.flat[:: hessian.shape[0] + 1] += self.regularization
+            hessian = projected.T @ projected + self._regularizer(basis.shape[1])
             gradient = projected.T @ (level.matrix @ x - level.vector)
-            lower = constraints.lower - current - FEASIBILITY  # tolerance: x sits on its active bounds
-            upper = constraints.upper - current + FEASIBILITY
-            try:
-                step = self._unconstrained_step(hessian, gradient, reduced_rows, lower, upper)
-                if step is None:
-                    # Rows the remaining freedom cannot move are left out (they hold already).
-                    movable = np.einsum("ij,ij->i", reduced_rows, reduced_rows) > ROW_TOLERANCE
+            # The unconstrained optimum (one Cholesky solve) is the QP's when it violates no
+            # inequality row: the common case. Otherwise the backend solves the QP.
+            _, step, info = dposv(hessian, -gradient)
+            moved = current + rows @ step if info == 0 else None
+            if moved is None or not ((moved >= lower).all() and (moved <= upper).all()):
+                # Rows the remaining freedom cannot move are left out (they hold already).
+                movable = np.einsum("ij,ij->i", rows, rows) > ROW_TOLERANCE
+                try:
                     step = self.backend.solve(
-                        hessian, gradient, reduced_rows[movable], lower[movable], upper[movable], level.priority
+                        hessian,
+                        gradient,
+                        rows[movable],
+                        (lower - current)[movable],
+                        (upper - current)[movable],
+                        level.priority,
                     )
-            except SolverError:
-                results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
-                if not solved_any:
-                    raise
-                break
-            solved_any = True
+                except SolverError:
+                    results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
+                    if not results[:-1]:
+                        raise
+                    break
+                moved = current + rows @ step
             x = x + basis @ step
-            current = current + reduced_rows @ step
+            current = moved
             if index + 1 < len(levels):
                 shrink = null_space(projected)
                 basis = basis @ shrink
-                reduced_rows = reduced_rows @ shrink
-            spent = time.perf_counter() - level_started + (elapsed_setup if index == 0 else 0.0)
-            results.append(LevelResult(level.priority, level.tasks, True, spent))
+                rows = rows @ shrink
+            results.append(
+                LevelResult(level.priority, level.tasks, True, time.perf_counter() - level_started + elapsed)
+            )
+            elapsed = 0.0
         for result, level in zip(results, levels):
             result.slack_norm = float(np.linalg.norm(level.matrix @ x - level.vector))
         return x, results

@@ -46,7 +46,7 @@ def test_bad_targets_are_rejected_with_the_reason(make_controller, standing_stat
         np.zeros(24),
     )
     command = controller.step(wrong, targets)
-    assert "expected arrays of sizes" in command.fallback_reason and _finite(command)
+    assert "expected 24 joints" in command.fallback_reason and _finite(command)
 
 
 def test_infeasible_physics_is_a_failed_solve_and_holds(make_controller, standing_state, rest_targets) -> None:
