@@ -1,0 +1,204 @@
+"""Encode and decode the protocol's frames over the CAN database, with range checks.
+
+cantools reads the database; the bit packing is precompiled from it per frame (a few
+microseconds per frame instead of cantools' tens, and tests check it against cantools'
+own encode/decode). On top, what the protocol needs and cantools does not do:
+every value is checked against the database's range (NaN and infinities are rejected,
+enumerations must name a defined value), the rolling counter is set by the caller and
+the checksum by the codec, and received frames are checked for length and checksum.
+Database errors are re-raised as HydraulicsConfigError, codec errors as CodecError.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import cantools
+from cantools.database.can import Database, Message
+
+from curtainbot_hydraulics.exceptions import (
+    ChecksumError,
+    CodecError,
+    HydraulicsConfigError,
+    SignalRangeError,
+    UnknownFrameError,
+)
+from curtainbot_hydraulics.protocol import COUNTER_MODULO
+
+PROTOCOL_SIGNALS = ("counter", "checksum")
+
+
+def _crc8_table() -> tuple[int, ...]:
+    table = []
+    for byte in range(256):
+        crc = byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+        table.append(crc)
+    return tuple(table)
+
+
+_CRC8_TABLE = _crc8_table()
+
+
+def crc8_sae_j1850(data: bytes | bytearray) -> int:
+    """CRC-8 SAE J1850: polynomial 0x1D, initial value 0xFF, final XOR 0xFF."""
+    crc = 0xFF
+    for byte in data:
+        crc = _CRC8_TABLE[crc ^ byte]
+    return crc ^ 0xFF
+
+
+def frame_checksum(frame_id: int, data: bytes | bytearray) -> int:
+    """The protocol's checksum of a frame: CRC-8 over the ID (2 bytes, LSB first) and data[:-1]."""
+    return crc8_sae_j1850(bytes((frame_id & 0xFF, (frame_id >> 8) & 0xFF)) + bytes(data[:-1]))
+
+
+@dataclass(frozen=True)
+class _Field:
+    """One signal's bit field (little-endian) and scaling, precomputed from the database."""
+
+    name: str
+    start: int
+    mask: int
+    signed: bool
+    scale: float
+    offset: float
+    raw_min: int
+    raw_max: int
+
+
+def _layout(message: Message) -> list[_Field]:
+    fields = []
+    for s in message.signals:
+        if s.byte_order != "little_endian" or s.is_float or s.is_multiplexer or s.multiplexer_ids:
+            raise HydraulicsConfigError(f"{message.name}.{s.name}: only little-endian integer signals are supported")
+        raw_min = -(1 << (s.length - 1)) if s.is_signed else 0
+        raw_max = (1 << (s.length - 1)) - 1 if s.is_signed else (1 << s.length) - 1
+        fields.append(
+            _Field(s.name, s.start, (1 << s.length) - 1, s.is_signed, float(s.scale), float(s.offset), raw_min, raw_max)
+        )
+    return fields
+
+
+@dataclass(frozen=True)
+class DecodedFrame:
+    """A received frame: its database name, ID, physical signal values and counter."""
+
+    name: str
+    frame_id: int
+    signals: dict[str, float]
+    counter: int
+
+
+class Codec:
+    """Encoder/decoder of the protocol's frames (one database, any number of channels)."""
+
+    def __init__(self, database: Database) -> None:
+        self.database = database
+        self._by_name: dict[str, Message] = {m.name: m for m in database.messages}
+        self._by_id: dict[int, Message] = {m.frame_id: m for m in database.messages}
+        self._ranges: dict[str, list[tuple[str, float, float, float, frozenset[int] | None]]] = {}
+        self._layouts: dict[str, list[_Field]] = {}
+        for message in database.messages:
+            names = {s.name for s in message.signals}
+            missing = [s for s in PROTOCOL_SIGNALS if s not in names]
+            if missing:
+                raise HydraulicsConfigError(f"{message.name}: lacks the protocol signals {missing}")
+            checksum = message.get_signal_by_name("checksum")
+            if checksum.start != 8 * (message.length - 1) or checksum.length != 8:
+                raise HydraulicsConfigError(f"{message.name}: checksum must be the last byte")
+            rows = []
+            for s in message.signals:
+                if s.name in PROTOCOL_SIGNALS:
+                    continue
+                choices = frozenset(int(k) for k in s.choices) if s.choices else None
+                rows.append((s.name, float(s.minimum), float(s.maximum), float(s.scale), choices))
+            self._ranges[message.name] = rows
+            self._layouts[message.name] = _layout(message)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Codec:
+        try:
+            database = cantools.database.load_file(str(path))
+        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as error:
+            raise HydraulicsConfigError(f"cannot read the CAN database {path}: {error}") from error
+        return cls(database)
+
+    def message(self, name: str) -> Message:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise CodecError(f"no frame {name!r} in the database", frame=name) from None
+
+    def frame_id(self, name: str) -> int:
+        return self.message(name).frame_id
+
+    def signal_range(self, frame: str, signal: str) -> tuple[float, float]:
+        """[minimum, maximum] of a signal in physical units."""
+        s = self.message(frame).get_signal_by_name(signal)
+        return float(s.minimum), float(s.maximum)
+
+    def check(self, name: str, values: Mapping[str, float]) -> None:
+        """Raise SignalRangeError (or CodecError) unless `values` is a valid, complete payload."""
+        rows = self._ranges.get(name)
+        if rows is None:
+            raise CodecError(f"no frame {name!r} in the database", frame=name)
+        expected = {row[0] for row in rows}
+        if set(values) != expected:
+            raise CodecError(f"{name}: signals {sorted(values)} given, expected {sorted(expected)}", frame=name)
+        for signal, minimum, maximum, scale, choices in rows:
+            value = values[signal]
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise CodecError(f"{name}.{signal}: {value!r} is not a number", frame=name, signal=signal) from None
+            tolerance = 1e-9 * max(1.0, abs(scale))
+            if not math.isfinite(value) or value < minimum - tolerance or value > maximum + tolerance:
+                raise SignalRangeError(name, signal, value, minimum, maximum)
+            if choices is not None and int(value) not in choices:
+                raise SignalRangeError(name, signal, value, min(choices), max(choices))
+
+    def encode(self, name: str, values: Mapping[str, float], counter: int) -> bytes:
+        """The payload of frame `name`: physical `values` (every non-protocol signal), the counter and checksum."""
+        self.check(name, values)
+        message = self._by_name[name]
+        word = 0
+        for f in self._layouts[name]:
+            if f.name == "counter":
+                raw = counter % COUNTER_MODULO
+            elif f.name == "checksum":
+                continue
+            else:
+                raw = round((float(values[f.name]) - f.offset) / f.scale)
+                raw = min(max(raw, f.raw_min), f.raw_max)
+            word |= (raw & f.mask) << f.start
+        data = bytearray(word.to_bytes(message.length, "little"))
+        data[-1] = frame_checksum(message.frame_id, data)
+        return bytes(data)
+
+    def decode(self, frame_id: int, data: bytes | bytearray) -> DecodedFrame:
+        """Decode a received frame; raise UnknownFrameError, CodecError (length) or ChecksumError."""
+        message = self._by_id.get(frame_id)
+        if message is None:
+            raise UnknownFrameError(frame_id)
+        if len(data) != message.length:
+            raise CodecError(f"{message.name}: {len(data)} bytes, expected {message.length}", frame=message.name)
+        expected = frame_checksum(frame_id, data)
+        if data[-1] != expected:
+            raise ChecksumError(message.name, data[-1], expected)
+        word = int.from_bytes(data, "little")
+        signals: dict[str, float] = {}
+        counter = 0
+        for f in self._layouts[message.name]:
+            raw = (word >> f.start) & f.mask
+            if f.signed and raw > f.raw_max:
+                raw -= f.mask + 1
+            if f.name == "counter":
+                counter = raw
+            elif f.name != "checksum":
+                signals[f.name] = raw * f.scale + f.offset
+        return DecodedFrame(message.name, frame_id, signals, counter)

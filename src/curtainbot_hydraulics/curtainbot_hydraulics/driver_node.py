@@ -1,0 +1,233 @@
+"""The `hydraulics_driver` node: a thin ROS shell around HydraulicsDriverCore and the CAN bus.
+
+Subscribes `joint_commands`; publishes `joint_states`, `cylinder_states`, `diagnostics`;
+services `enable` (std_srvs/SetBool), `estop` and `reset_faults` (std_srvs/Trigger).
+Frames are received by python-can notifier threads into a queue that the executor drains;
+nothing here blocks, and no callback lets an exception out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections import deque
+from collections.abc import Callable
+
+import can
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from curtainbot_hydraulics.can_bus import CanBusSet
+from curtainbot_hydraulics.can_database import default_database_path
+from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.driver_config import DriverConfig, merge_driver_config, parameter_names
+from curtainbot_hydraulics.driver_core import ERROR, WARN, HydraulicsDriverCore, OutFrame
+from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, HydraulicsError
+from curtainbot_hydraulics.ros_conversions import to_cylinder_states, to_diagnostic_array, to_joint_state
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.msg import CylinderStates, JointCommand
+
+
+class HydraulicsDriverNode(Node):
+    def __init__(
+        self,
+        node_name: str = "hydraulics_driver",
+        *,
+        context=None,
+        parameter_overrides: dict | None = None,
+        bus_factory: Callable[..., can.BusABC] = can.Bus,
+        steady_clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        super().__init__(node_name, context=context)
+        defaults = DriverConfig().as_parameters()
+        overrides = parameter_overrides or {}
+        for name in parameter_names():
+            self.declare_parameter(name, overrides.get(name, defaults[name]))
+        values = {name: self.get_parameter(name).value for name in parameter_names()}
+        self.config = merge_driver_config(values)  # raises HydraulicsConfigError naming the parameter
+        self.add_on_set_parameters_callback(self._parameters_callback)
+        self.steady_clock = steady_clock
+        robot = load_robot_config(self.config.robot_config or default_config_path())
+        codec = Codec.from_file(self.config.dbc_file or default_database_path())
+        now = steady_clock()
+        self.core = HydraulicsDriverCore(self.config, robot, codec, now)
+        self.buses = CanBusSet(
+            self.config.interface,
+            self.config.channels,
+            self.config.bitrate,
+            self.config.fd,
+            self.config.data_bitrate,
+            self.config.reopen_backoff_initial,
+            self.config.reopen_backoff_max,
+            self.config.can_log_file,
+            bus_factory,
+        )
+        for channel, error in self.buses.open(now):
+            self.core.report_bus_error(channel, error, now)
+        self.latencies: deque[float] = deque(maxlen=20000)  # [s] joint_commands received -> last frame sent
+        self._published_changes = -1
+        self.estop_received_at: float | None = None
+        self.joint_state_pub = self.create_publisher(JointState, "joint_states", 10)
+        self.cylinder_state_pub = self.create_publisher(CylinderStates, "cylinder_states", 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 10)
+        self.create_service(SetBool, "enable", self.enable_callback)
+        self.create_service(Trigger, "estop", self.estop_callback)
+        self.create_service(Trigger, "reset_faults", self.reset_faults_callback)
+        self.create_timer(1.0 / self.config.setpoint_rate, self.control_timer_callback)
+        self.create_timer(1.0 / self.config.publish_rate, self.publish_timer_callback)
+        self.create_timer(1.0 / self.config.diagnostics_rate, self.diagnostics_timer_callback)
+        self._log_events()
+        self.get_logger().info(
+            f"hydraulics_driver on {self.config.interface} {list(self.config.channels)} ({self.config.layout}), "
+            f"set-points at {self.config.setpoint_rate} Hz; worst-case bus load "
+            + ", ".join(f"{ld.channel} {100 * ld.worst_case_load:.1f} %" for ld in self.core.bus_loads)
+        )
+
+    # Callbacks -------------------------------------------------------------------------------
+    def joint_commands_callback(self, msg: JointCommand) -> None:
+        received = self.steady_clock()
+        try:
+            frames = self.core.handle_command(msg.name, msg.position, msg.velocity, msg.effort, received)
+            if frames:
+                self._send(frames)
+                self.latencies.append(self.steady_clock() - received)
+        except CommandRejectedError as error:
+            self.get_logger().warning(f"joint_commands rejected: {error}", throttle_duration_sec=1.0)
+        except Exception as error:
+            self._report_unexpected("joint_commands", error)
+
+    def control_timer_callback(self) -> None:
+        try:
+            now = self.steady_clock()
+            for frame in self.buses.drain():
+                if not frame.is_error_frame:
+                    self.core.handle_frame(frame.channel, frame.frame_id, frame.data, now)
+            failed, reopened = self.buses.poll(now)
+            for channel, reason in failed:
+                if self.core.bus_down[channel] is None:
+                    self.core.report_bus_error(channel, reason, now)
+            for channel in reopened:
+                self.core.report_bus_reopened(channel, now)
+            self._send(self.core.tick(now))
+            self._log_events()
+            if self.core.machine.changes != self._published_changes:
+                self.diagnostics_timer_callback()
+        except Exception as error:
+            self._report_unexpected("control timer", error)
+
+    def publish_timer_callback(self) -> None:
+        try:
+            feedback = self.core.joint_feedback()
+            if feedback is None:
+                return
+            stamp = self.get_clock().now().to_msg()
+            self.joint_state_pub.publish(to_joint_state(self.core.robot.joint_names, feedback, stamp))
+            self.cylinder_state_pub.publish(to_cylinder_states(self.core, feedback.cylinder_force, stamp))
+        except Exception as error:
+            self._report_unexpected("publish timer", error)
+
+    def diagnostics_timer_callback(self) -> None:
+        try:
+            self._published_changes = self.core.machine.changes
+            stamp = self.get_clock().now().to_msg()
+            entries = self.core.diagnostics(self.steady_clock())
+            self.diagnostics_pub.publish(to_diagnostic_array(entries, "curtainbot_hydraulics", stamp))
+        except Exception as error:
+            self._report_unexpected("diagnostics timer", error)
+
+    def enable_callback(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        now = self.steady_clock()
+        result, frames = self.core.request_enable(now) if request.data else self.core.request_disable(now)
+        self._send(frames)
+        self._log_events()
+        response.success, response.message = result.ok, result.message
+        return response
+
+    def estop_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.estop_received_at = time.time()  # [s] wall clock, comparable with python-can's timestamps
+        result, frames = self.core.request_estop(self.steady_clock(), "e-stop service")
+        self._send(frames)  # within the call: well inside one set-point period
+        self._log_events()
+        response.success, response.message = result.ok, result.message
+        return response
+
+    def reset_faults_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        result, frames = self.core.request_reset(self.steady_clock())
+        self._send(frames)
+        self._log_events()
+        response.success, response.message = result.ok, result.message
+        return response
+
+    def _parameters_callback(self, parameters) -> SetParametersResult:
+        names = ", ".join(p.name for p in parameters)
+        return SetParametersResult(successful=False, reason=f"{names}: read at start-up; restart the driver to change")
+
+    # Helpers ---------------------------------------------------------------------------------
+    def _send(self, frames: list[OutFrame]) -> None:
+        now = None
+        for frame in frames:
+            if self.core.bus_down[frame.channel] is not None:
+                continue  # no traffic on a failed channel until it is reopened
+            try:
+                self.buses.send(frame.channel, frame.frame_id, frame.data)
+                self.core.count_sent(frame.channel)
+            except BusError as error:
+                now = now if now is not None else self.steady_clock()
+                self.core.channel_stats[frame.channel]["send_errors"] += 1
+                self.core.report_bus_error(frame.channel, str(error), now)
+
+    def _log_events(self) -> None:
+        logger = self.get_logger()
+        while self.core.events:
+            level, text = self.core.events.popleft()
+            if level >= ERROR:
+                logger.error(text)
+            elif level == WARN:
+                logger.warning(text)
+            else:
+                logger.info(text)
+
+    def _report_unexpected(self, where: str, error: Exception) -> None:
+        self.core.stats["internal_errors"] += 1
+        self.core.last_rejection = f"{where}: {type(error).__name__}: {error}"
+        self.get_logger().error(f"{where}: {type(error).__name__}: {error}", throttle_duration_sec=1.0)
+
+    def shutdown(self) -> None:
+        """Bring the axes to HOLD (a disable request) for the last time and close the buses."""
+        with contextlib.suppress(HydraulicsError):
+            now = self.steady_clock()
+            _, frames = self.core.request_disable(now)
+            self._send(frames or self.core._control_frames(now))
+        self.buses.close()
+
+    def destroy_node(self) -> None:
+        self.buses.close()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = HydraulicsDriverNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except HydraulicsError as error:
+        print(f"hydraulics_driver: {error}")
+        raise SystemExit(1) from error
+    finally:
+        if node is not None:
+            node.shutdown()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

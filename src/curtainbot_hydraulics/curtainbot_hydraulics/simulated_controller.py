@@ -1,0 +1,384 @@
+"""A simulated motion controller: the other side of the protocol, for the mock bus.
+
+It speaks every frame of config/curtainbot.dbc the way the real controller does - one
+controller per channel, heartbeat, PC heartbeat supervision, CiA 408 axis states with HOLD
+on a latched hold set-point, e-stop, fault reset, EMCY, per-axis feedback and round-robin
+diagnostics at their own rates - and it drives the `ServoValveModel` (loops, spools,
+chamber pressures) against a mechanical plant:
+
+- standalone, a `RodPlant` (each rod a mass with a load) that `advance` integrates;
+- inside a physics simulation (MuJoCo, later), no plant: the simulation writes the
+  measured extensions and velocities with `set_measurement` before `advance` and applies
+  `force` to its joints after.
+
+Pure Python: frames in (`receive`), frames out (`advance`), no bus and no ROS; a runner
+moves the frames (simulated_machine.py). Fault injection for tests: `faults`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from curtainbot_hydraulics.bus_layout import BusLayout
+from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.exceptions import CodecError
+from curtainbot_hydraulics.protocol import (
+    CONTROLLER_AXIS,
+    COUNTER_MODULO,
+    FEEDBACK_BASE_ID,
+    SETPOINT_BASE_ID,
+    AxisState,
+    DeviceCommand,
+    FaultCode,
+    SetpointMode,
+)
+from curtainbot_hydraulics.servo_valve_model import RodPlant, ServoParameters, ServoValveModel
+from curtainbot_model.config import RobotConfig
+
+Frame = tuple[int, int, bytes]  # (channel, frame ID, payload)
+
+
+@dataclass
+class FaultInjection:
+    """What the simulated controller does wrong, for tests. All off by default."""
+
+    drop_probability: float = 0.0  # each outgoing frame is dropped with this probability
+    delay: float = 0.0  # [s] outgoing frames are held this long
+    heartbeat_loss: bool = False  # stop sending MC_Heartbeat
+    bus_off: bool = False  # neither send nor receive anything
+    freeze_feedback_counter: bool = False  # feedback frames keep the same counter (stale)
+    corrupt_checksum: bool = False  # feedback frames carry a wrong checksum
+    channels: tuple[int, ...] | None = None  # the channels affected; None: all
+
+
+@dataclass
+class ControllerTiming:
+    feedback_rate: float = 200.0  # [Hz] per axis
+    heartbeat_period: float = 0.02  # [s]
+    diag_period: float = 0.02  # [s]
+    pc_heartbeat_timeout: float = 0.1  # [s] PC_Control missing this long -> axes FAULT (holding)
+    setpoint_timeout: float = 0.05  # [s] no PC_Setpoint in ACTIVE this long -> HOLD
+    boot_time: float = 0.05  # [s] INIT -> DISABLED
+    physics_step: float = 0.0025  # [s] stable to about 4 ms with the default masses
+    emcy_min_interval: float = 0.02  # [s] per channel
+
+
+@dataclass
+class _ChannelState:
+    command: int = int(DeviceCommand.DISABLE)
+    fault_reset: bool = False
+    last_pc_heartbeat: float | None = None
+    pc_lost: bool = False
+    next_feedback: float = 0.0
+    next_heartbeat: float = 0.0
+    next_diag: float = 0.0
+    diag_cursor: int = 0
+    emcy_queue: deque = field(default_factory=deque)
+    next_emcy: float = 0.0
+
+
+class SimulatedMotionController:
+    """The motion controllers of every channel of `layout`, with their cylinders."""
+
+    def __init__(
+        self,
+        robot: RobotConfig,
+        codec: Codec,
+        layout: BusLayout,
+        initial_extension: np.ndarray | None = None,
+        plant: RodPlant | str | None = "rod",
+        timing: ControllerTiming | None = None,
+        servo: ServoParameters | None = None,
+        load_force: np.ndarray | float = 0.0,
+        seed: int = 0,
+    ) -> None:
+        self.robot = robot
+        self.codec = codec
+        self.layout = layout
+        self.timing = timing or ControllerTiming()
+        specs = robot.cylinders
+        n = len(specs)
+        self.n = n
+        self.names = robot.cylinder_names
+        self.stroke = np.array([s.stroke for s in specs])
+        extension = 0.5 * self.stroke if initial_extension is None else np.asarray(initial_extension, dtype=float)
+        self.servo = ServoValveModel(specs, servo)
+        self.servo.preload(np.broadcast_to(np.asarray(load_force, dtype=float), (n,)))
+        self.plant = RodPlant(self.stroke, extension, load_force=load_force) if plant == "rod" else plant
+        self.extension = extension.copy()  # measured [m]
+        self.velocity = np.zeros(n)  # measured [m/s]
+        self.channel_of = np.array([layout.channel_of(i) for i in range(n)])
+        self.state = np.full(n, int(AxisState.INIT))
+        self.fault_code = np.zeros(n, dtype=int)
+        self.hold_extension = extension.copy()
+        self.target_extension = extension.copy()
+        self.target_velocity = np.zeros(n)
+        self.force_ff = np.full(n, np.nan)
+        self.force_limit = np.full(n, np.inf)
+        self.last_setpoint = np.full(n, -math.inf)
+        self.spool_command = np.zeros(n)
+        self.channels = [_ChannelState() for _ in layout.channels]
+        self.time = 0.0
+        self.faults = FaultInjection()
+        self.stats: Counter[str] = Counter()
+        self.estopped = False
+        self._tx_counter: dict[tuple[int, int], int] = {}
+        self._delayed: deque[tuple[float, Frame]] = deque()
+        self._rng = np.random.default_rng(seed)
+        self._feedback_names = [f"MC_Feedback_{name}" for name in self.names]
+
+    # Mechanical coupling -------------------------------------------------------------------
+    @property
+    def force(self) -> np.ndarray:
+        """Piston forces [N] to apply to the mechanism (positive pushes)."""
+        return self.servo.force
+
+    def set_measurement(self, extension: np.ndarray, velocity: np.ndarray) -> None:
+        """The measured extension [m] and velocity [m/s] (from the physics simulation)."""
+        self.extension = np.asarray(extension, dtype=float).copy()
+        self.velocity = np.asarray(velocity, dtype=float).copy()
+
+    # Fault injection -----------------------------------------------------------------------
+    def inject_axis_fault(self, axis: int, code: FaultCode = FaultCode.POSITION_SENSOR) -> None:
+        """The axis faults (e.g. a position sensor): it goes to FAULT and reports an EMCY."""
+        self._fault_axis(axis, code)
+
+    def _affected(self, channel: int) -> bool:
+        return self.faults.channels is None or channel in self.faults.channels
+
+    # Receive -------------------------------------------------------------------------------
+    def receive(self, channel: int, frame_id: int, data: bytes) -> None:
+        """A frame from the PC; bad frames are counted and ignored, as on the board."""
+        if self.faults.bus_off and self._affected(channel):
+            return
+        try:
+            frame = self.codec.decode(frame_id, data)
+        except CodecError:
+            self.stats["rx_errors"] += 1
+            return
+        ch = self.channels[channel]
+        s = frame.signals
+        if frame.name == "PC_Control":
+            ch.last_pc_heartbeat = self.time
+            ch.pc_lost = False
+            reset = bool(s["fault_reset"])
+            if reset and not ch.fault_reset:
+                self._fault_reset(channel)
+            ch.fault_reset = reset
+            ch.command = int(s["command"])
+        elif frame.name == "PC_EStop":
+            if s["estop"]:
+                self._estop()
+        elif SETPOINT_BASE_ID <= frame_id < SETPOINT_BASE_ID + self.n:
+            i = frame_id - SETPOINT_BASE_ID
+            if self.channel_of[i] != channel:
+                self.stats["rx_errors"] += 1
+                return
+            self.last_setpoint[i] = self.time
+            self.stats["setpoints"] += 1
+            if self.state[i] == AxisState.ACTIVE:
+                mode = int(s["mode"])
+                self.target_extension[i] = s["position"]
+                self.target_velocity[i] = s["velocity"]
+                self.force_ff[i] = s["force"] if mode == SetpointMode.POSITION_FORCE_FF else math.nan
+                self.force_limit[i] = abs(s["force"]) if mode == SetpointMode.POSITION_FORCE_LIMIT else math.inf
+        else:
+            self.stats["unexpected"] += 1
+
+    # Step ----------------------------------------------------------------------------------
+    def advance(self, dt: float) -> list[Frame]:
+        """Run the controllers and the hydraulics for dt [s]; return the frames they send."""
+        frames: list[Frame] = []
+        steps = max(1, math.ceil(dt / self.timing.physics_step - 1e-9))
+        h = dt / steps
+        self._update_states()
+        for _ in range(steps):
+            if self.plant is not None:
+                self.extension, self.velocity = self.plant.extension, self.plant.velocity
+            self._step_servo(h)
+            if self.plant is not None:
+                self.plant.step(self.servo.force, h)
+                self.extension, self.velocity = self.plant.extension, self.plant.velocity
+        self.time += dt
+        for k in range(len(self.layout.channels)):
+            frames += self._channel_frames(k)
+        return self._apply_faults(frames)
+
+    def _step_servo(self, h: float) -> None:
+        state = self.state
+        active = state == AxisState.ACTIVE
+        holding = (state == AxisState.HOLD) | (state == AxisState.FAULT) | (state == AxisState.FAULT_REACTION)
+        holding &= not self.estopped
+        target = np.where(active, self.target_extension, self.hold_extension)
+        target_velocity = np.where(active, self.target_velocity, 0.0)
+        force_ff = np.where(active, self.force_ff, np.nan)
+        force_limit = np.where(active, self.force_limit, np.inf)
+        self.spool_command = self.servo.spool_command(
+            self.extension, self.velocity, target, target_velocity, force_ff, force_limit, active | holding
+        )
+        self.servo.step(h, self.spool_command, self.extension, self.velocity)
+
+    def _update_states(self) -> None:
+        t = self.timing
+        for k, ch in enumerate(self.channels):
+            axes = np.flatnonzero(self.channel_of == k)
+            if self.time >= t.boot_time:
+                booting = axes[self.state[axes] == AxisState.INIT]
+                self.state[booting] = AxisState.DISABLED
+            if (
+                ch.last_pc_heartbeat is not None
+                and not ch.pc_lost
+                and self.time - ch.last_pc_heartbeat > t.pc_heartbeat_timeout
+            ):
+                ch.pc_lost = True
+                for i in axes:
+                    if self.state[i] in (AxisState.HOLD, AxisState.ACTIVE, AxisState.DISABLED):
+                        self._fault_axis(int(i), FaultCode.PC_HEARTBEAT_LOST, report=False)
+                self._queue_emcy(k, CONTROLLER_AXIS, FaultCode.PC_HEARTBEAT_LOST, AxisState.FAULT)
+            if ch.pc_lost:
+                continue
+            for i in axes:
+                state = self.state[i]
+                if ch.command == DeviceCommand.DISABLE and state in (AxisState.HOLD, AxisState.ACTIVE):
+                    self.state[i] = AxisState.DISABLED
+                elif ch.command in (DeviceCommand.HOLD, DeviceCommand.ACTIVE) and state == AxisState.DISABLED:
+                    self._enter_hold(int(i))  # ACTIVE is reached through HOLD only
+                elif ch.command == DeviceCommand.HOLD and state == AxisState.ACTIVE:
+                    self._enter_hold(int(i))
+                elif ch.command == DeviceCommand.ACTIVE and state == AxisState.HOLD:
+                    self.state[i] = AxisState.ACTIVE
+                    self.target_extension[i] = self.hold_extension[i]
+                    self.target_velocity[i] = 0.0
+                    self.last_setpoint[i] = self.time
+                elif state == AxisState.ACTIVE and self.time - self.last_setpoint[i] > t.setpoint_timeout:
+                    self._enter_hold(int(i))
+                    self.stats["setpoint_timeouts"] += 1
+
+    def _enter_hold(self, i: int) -> None:
+        self.state[i] = AxisState.HOLD
+        self.hold_extension[i] = self.extension[i]
+
+    def _fault_axis(self, i: int, code: FaultCode, report: bool = True) -> None:
+        if self.state[i] != AxisState.FAULT:
+            self.hold_extension[i] = self.extension[i]
+        self.state[i] = AxisState.FAULT
+        self.fault_code[i] = int(code)
+        if report:
+            self._queue_emcy(int(self.channel_of[i]), i, code, AxisState.FAULT)
+
+    def _estop(self) -> None:
+        if not self.estopped:
+            self.estopped = True
+            for i in range(self.n):
+                self._fault_axis(i, FaultCode.ESTOP, report=False)
+            for k in range(len(self.channels)):
+                self._queue_emcy(k, CONTROLLER_AXIS, FaultCode.ESTOP, AxisState.FAULT)
+
+    def _fault_reset(self, channel: int) -> None:
+        axes = np.flatnonzero(self.channel_of == channel)
+        faulted = axes[self.state[axes] == AxisState.FAULT]
+        self.state[faulted] = AxisState.DISABLED
+        self.fault_code[faulted] = 0
+        if not np.any(self.state == AxisState.FAULT):
+            self.estopped = False
+
+    def _queue_emcy(self, channel: int, axis: int, code: FaultCode, state: AxisState) -> None:
+        self.channels[channel].emcy_queue.append((axis, int(code), int(state)))
+
+    # Transmit ------------------------------------------------------------------------------
+    def _encode(self, channel: int, name: str, values: dict[str, float], freeze: bool = False) -> Frame:
+        frame_id = self.codec.frame_id(name)
+        key = (channel, frame_id)
+        counter = self._tx_counter.get(key, 0)
+        if not freeze:
+            counter = (counter + 1) % COUNTER_MODULO
+        self._tx_counter[key] = counter
+        return channel, frame_id, self.codec.encode(name, values, counter)
+
+    def _channel_frames(self, k: int) -> list[Frame]:
+        ch = self.channels[k]
+        t = self.timing
+        frames: list[Frame] = []
+        axes = np.flatnonzero(self.channel_of == k)
+        if ch.emcy_queue and self.time >= ch.next_emcy:
+            axis, code, state = ch.emcy_queue.popleft()
+            frames.append(
+                self._encode(k, "MC_Emcy", {"axis": axis, "fault_code": code, "axis_state": state, "error_register": 1})
+            )
+            ch.next_emcy = self.time + t.emcy_min_interval
+        if self.time >= ch.next_heartbeat:
+            ch.next_heartbeat = max(ch.next_heartbeat + t.heartbeat_period, self.time)
+            if not (self.faults.heartbeat_loss and self._affected(k)):
+                supply = float(np.clip(self.robot.cylinders[0].supply_pressure, 0.0, 5.115e7))
+                frames.append(
+                    self._encode(
+                        k,
+                        "MC_Heartbeat",
+                        {"mc_state": float(np.min(self.state[axes])), "channel": k % 8, "supply_pressure": supply},
+                    )
+                )
+        if self.time >= ch.next_feedback:
+            ch.next_feedback = max(ch.next_feedback + 1.0 / t.feedback_rate, self.time)
+            frames += [self._feedback_frame(k, int(i)) for i in axes]
+        if self.time >= ch.next_diag and axes.size:
+            ch.next_diag = max(ch.next_diag + t.diag_period, self.time)
+            i = int(axes[ch.diag_cursor % axes.size])
+            ch.diag_cursor += 1
+            frames.append(
+                self._encode(
+                    k,
+                    "MC_Diag",
+                    {
+                        "axis": i,
+                        "valve_command": float(np.clip(100.0 * self.servo.spool[i], -102.4, 102.2)),
+                        "fault_code": int(self.fault_code[i]),
+                        "axis_state": int(self.state[i]),
+                    },
+                )
+            )
+        return frames
+
+    def _feedback_frame(self, k: int, i: int) -> Frame:
+        pa_max = 2e4 * 2047
+        values = {
+            "position": float(np.clip(self.extension[i], 0.0, 0.65535)),
+            "velocity": float(np.clip(self.velocity[i], -0.4096, 0.4092)),
+            "pressure_a": float(np.clip(self.servo.pressure_a[i], 0.0, pa_max)),
+            "pressure_b": float(np.clip(self.servo.pressure_b[i], 0.0, pa_max)),
+            "axis_state": int(self.state[i]),
+        }
+        freeze = self.faults.freeze_feedback_counter and self._affected(k)
+        channel, frame_id, data = self._encode(k, self._feedback_names[i], values, freeze=freeze)
+        if self.faults.corrupt_checksum and self._affected(k):
+            data = data[:-1] + bytes(((data[-1] ^ 0x5A),))
+        return channel, frame_id, data
+
+    def _apply_faults(self, frames: list[Frame]) -> list[Frame]:
+        f = self.faults
+        out: list[Frame] = []
+        for frame in frames:
+            affected = self._affected(frame[0])
+            if affected and f.bus_off:
+                continue
+            if affected and f.drop_probability > 0.0 and self._rng.random() < f.drop_probability:
+                self.stats["dropped"] += 1
+                continue
+            if affected and f.delay > 0.0:
+                self._delayed.append((self.time + f.delay, frame))
+                continue
+            out.append(frame)
+        while self._delayed and self._delayed[0][0] <= self.time:
+            out.append(self._delayed.popleft()[1])
+        self.stats["tx"] += len(out)
+        return out
+
+    # Observation ---------------------------------------------------------------------------
+    def axis_states(self) -> list[AxisState]:
+        return [AxisState(int(s)) for s in self.state]
+
+    def is_feedback_id(self, frame_id: int) -> bool:
+        return FEEDBACK_BASE_ID <= frame_id < FEEDBACK_BASE_ID + self.n

@@ -1,0 +1,124 @@
+"""The simulated machine on the mock bus: the simulated motion controller hosted by a node.
+
+python-can's `virtual` bus connects buses of one process only, so the simulated machine
+and the driver run in one process, two nodes on one executor (`hydraulics_sim`). The node
+moves frames between the virtual buses and `SimulatedMotionController` on a timer at the
+controller's feedback rate.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from curtainbot_hydraulics.bus_layout import build_layout
+from curtainbot_hydraulics.can_bus import CanBusSet
+from curtainbot_hydraulics.can_database import default_database_path
+from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.driver_config import DriverConfig
+from curtainbot_hydraulics.exceptions import BusError, HydraulicsError
+from curtainbot_hydraulics.simulated_controller import ControllerTiming, SimulatedMotionController
+from curtainbot_model.config import RobotConfig, default_config_path, load_robot_config
+from curtainbot_model.cylinder_set import CylinderSet
+
+MAX_STEP_PERIODS = 10  # a stalled executor does not make the machine jump further than this
+
+
+def nominal_extension(robot: RobotConfig) -> np.ndarray:
+    """Cylinder extensions [m] at the middle of every joint's range."""
+    q = np.array([0.5 * (j.lower + j.upper) for j in robot.joints])
+    cylinders = CylinderSet(robot)
+    return cylinders.lengths(q) - cylinders.retracted_length
+
+
+class SimulatedMachineNode(Node):
+    """Hosts a SimulatedMotionController on the (virtual) CAN channels."""
+
+    def __init__(
+        self,
+        node_name: str = "simulated_machine",
+        *,
+        context=None,
+        config: DriverConfig | None = None,
+        timing: ControllerTiming | None = None,
+        load_force: float | np.ndarray = 0.0,
+    ) -> None:
+        super().__init__(node_name, context=context)
+        self.config = config or DriverConfig()
+        robot = load_robot_config(self.config.robot_config or default_config_path())
+        codec = Codec.from_file(self.config.dbc_file or default_database_path())
+        layout = build_layout(self.config.layout, robot.cylinder_names, self.config.bitrate, self.config.fd)
+        self.timing = timing or ControllerTiming(feedback_rate=self.config.feedback_rate)
+        self.controller = SimulatedMotionController(
+            robot, codec, layout, nominal_extension(robot), timing=self.timing, load_force=load_force
+        )
+        self.buses = CanBusSet(
+            self.config.interface,
+            self.config.channels,
+            self.config.bitrate,
+            self.config.fd,
+            self.config.data_bitrate,
+            0.05,
+            1.0,
+        )
+        failures = self.buses.open(0.0)
+        if failures:
+            raise BusError(f"simulated machine cannot open its buses: {failures}")
+        self.period = 1.0 / self.timing.feedback_rate
+        self.last_step = time.monotonic()
+        self.create_timer(self.period, self.step_callback)
+
+    def step_callback(self) -> None:
+        # The simulated machine keeps wall-clock time (the driver's timeouts are wall-clock):
+        # it advances by the time since the last step, at most MAX_STEP_PERIODS periods.
+        now = time.monotonic()
+        dt = min(max(now - self.last_step, 0.0), MAX_STEP_PERIODS * self.period)
+        self.last_step = now
+        if dt <= 0.0:
+            return
+        for frame in self.buses.drain():
+            self.controller.receive(frame.channel, frame.frame_id, frame.data)
+        for channel, frame_id, data in self.controller.advance(dt):
+            try:
+                self.buses.send(channel, frame_id, data)
+            except BusError as error:
+                self.get_logger().error(str(error), throttle_duration_sec=1.0)
+
+    def destroy_node(self) -> None:
+        self.buses.close()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    """Console script `hydraulics_sim`: the driver and the simulated machine in one executor."""
+    from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+
+    rclpy.init(args=args)
+    nodes = []
+    try:
+        machine = SimulatedMachineNode()
+        nodes.append(machine)
+        driver = HydraulicsDriverNode()
+        nodes.append(driver)
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except HydraulicsError as error:
+        print(f"hydraulics_sim: {error}")
+        raise SystemExit(1) from error
+    finally:
+        for node in reversed(nodes):
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,310 @@
+"""Topic-level tests: the driver node and the simulated machine in one executor over real DDS on
+localhost, the mock (virtual) CAN bus between them and a sniffer on every channel."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import can
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from ros_helpers import spin_until
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from curtainbot_hydraulics.driver_config import DriverConfig
+from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+from curtainbot_hydraulics.simulated_controller import ControllerTiming
+from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
+from curtainbot_model.cylinder_geometry import CylinderGeometry
+from curtainbot_msgs.msg import CylinderStates, JointCommand
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
+
+
+class Sniffer(can.Listener):
+    """Every frame seen on the channels, with python-can's receive timestamp [s, time.time()]."""
+
+    def __init__(self) -> None:
+        self.frames: list[tuple[float, int, int, bytes]] = []
+        self.lock = threading.Lock()
+
+    def on_message_received(self, msg: can.Message) -> None:
+        with self.lock:
+            self.frames.append((msg.timestamp, self.index_of[msg.channel], msg.arbitration_id, bytes(msg.data)))
+
+    def since(self, t: float) -> list[tuple[float, int, int, bytes]]:
+        with self.lock:
+            return [f for f in self.frames if f[0] >= t]
+
+
+class Machine:
+    def __init__(self, context, channels, **parameters) -> None:
+        self.context = context
+        # Supervision timeouts with room for a shared, loaded test machine (2 cores, 3 suites):
+        # one executor thread runs the driver, the simulated machine and the probe.
+        config = {
+            "channels": list(channels),
+            "command_timeout": 0.1,
+            "heartbeat_timeout": 0.3,
+            "feedback_timeout": 0.3,
+            **parameters,
+        }
+        sim_config = DriverConfig(channels=tuple(channels))
+        timing = ControllerTiming(pc_heartbeat_timeout=0.3, setpoint_timeout=0.15)
+        self.sim = SimulatedMachineNode(context=context, config=sim_config, timing=timing)
+        self.driver = HydraulicsDriverNode(context=context, parameter_overrides=config)
+        self.probe = __import__("rclpy").create_node("probe", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        for node in (self.sim, self.driver, self.probe):
+            self.executor.add_node(node)
+        self.joint_states: list[JointState] = []
+        self.cylinder_states: list[CylinderStates] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        self.probe.create_subscription(JointState, "joint_states", self.joint_states.append, 10)
+        self.probe.create_subscription(CylinderStates, "cylinder_states", self.cylinder_states.append, 10)
+        self.probe.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics.append, 50)
+        self.commands = self.probe.create_publisher(JointCommand, "joint_commands", 10)
+        self.clients = {
+            "enable": self.probe.create_client(SetBool, "enable"),
+            "estop": self.probe.create_client(Trigger, "estop"),
+            "reset_faults": self.probe.create_client(Trigger, "reset_faults"),
+        }
+        self.target: np.ndarray | None = None
+        self.command_timer = self.probe.create_timer(0.01, self._publish_command)
+        self.sniffer = Sniffer()
+        self.sniffer.index_of = {name: k for k, name in enumerate(channels)}
+        self.sniff_buses = [can.Bus(interface="virtual", channel=name) for name in channels]
+        for name, bus in zip(channels, self.sniff_buses):
+            bus.channel_info = name
+        self.notifiers = [
+            can.Notifier(bus, [self._tagger(name)], timeout=0.05) for name, bus in zip(channels, self.sniff_buses)
+        ]
+
+    def _tagger(self, name):
+        sniffer = self.sniffer
+
+        class Tag(can.Listener):
+            def on_message_received(self, msg):
+                msg.channel = name
+                sniffer.on_message_received(msg)
+
+        return Tag()
+
+    def _publish_command(self) -> None:
+        if self.target is None:
+            return
+        msg = JointCommand()
+        msg.header.stamp = self.probe.get_clock().now().to_msg()
+        msg.name = list(self.driver.core.robot.joint_names)
+        msg.position = self.target.tolist()
+        msg.velocity = [0.0] * 24
+        msg.effort = [0.0] * 24
+        self.commands.publish(msg)
+
+    def spin(self, seconds: float, until=None) -> bool:
+        return spin_until(self.executor, until or (lambda: False), seconds)
+
+    def call(self, service: str, request):
+        client = self.clients[service]
+        assert client.wait_for_service(timeout_sec=5.0)
+        future = client.call_async(request)
+        assert spin_until(self.executor, future.done, 5.0)
+        return future.result()
+
+    def state(self) -> str:
+        return self.driver.core.machine.label
+
+    def measured(self) -> np.ndarray:
+        return np.array(self.joint_states[-1].position)
+
+    def enable_and_follow(self) -> None:
+        assert self.spin(3.0, lambda: len(self.joint_states) > 0), "no joint_states from the feedback"
+        self.target = self.measured()
+        response = self.call("enable", SetBool.Request(data=True))
+        assert response.success, response.message
+        assert self.spin(3.0, lambda: self.state() == "ENABLED/ACTIVE"), (self.state(), self.driver.core.machine.faults)
+
+    def last_diagnostic(self, name: str):
+        for array in reversed(self.diagnostics):
+            for status in array.status:
+                if status.name == name:
+                    return status
+        return None
+
+    def close(self) -> None:
+        for notifier in self.notifiers:
+            notifier.stop()
+        for bus in self.sniff_buses:
+            bus.shutdown()
+        self.executor.shutdown()
+        for node in (self.probe, self.driver, self.sim):
+            node.destroy_node()
+
+
+@pytest.fixture
+def machine(ros_context, channel_names):
+    machines = []
+
+    def make(**parameters) -> Machine:
+        machines.append(Machine(ros_context, channel_names, **parameters))
+        return machines[-1]
+
+    yield make
+    for m in machines:
+        m.close()
+
+
+def _decode(machine: Machine, frame_id: int, data: bytes):
+    return machine.driver.core.codec.decode(frame_id, data)
+
+
+def test_commands_reach_the_bus_and_states_converge(machine, robot) -> None:
+    m = machine()
+    m.enable_and_follow()
+    target = m.measured() + np.where(np.arange(24) % 2 == 0, 0.03, -0.03)
+    m.target = target
+    start = time.time()
+    m.spin(3.0)
+    assert m.state() == "ENABLED/ACTIVE", m.driver.core.machine.faults
+    # The set-point frames on the bus carry the geometry's extensions for the commanded angles.
+    setpoints = {fid: _decode(m, fid, data) for _, _, fid, data in m.sniffer.since(start + 0.5) if 0x200 <= fid < 0x21E}
+    assert len(setpoints) == 30
+    for i, spec in enumerate(robot.cylinders):
+        geometry = CylinderGeometry(spec, robot.joint(spec.joint))
+        expected = geometry.extension(target[robot.joint_names.index(spec.joint)])
+        assert setpoints[0x200 + i].signals["position"] == pytest.approx(expected, abs=1e-5), spec.name
+    # ... and the frames travel on the cylinder's channel of the layout.
+    channel_of = {fid: ch for _, ch, fid, _ in m.sniffer.since(start) if 0x200 <= fid < 0x21E}
+    assert channel_of[0x200 + robot.cylinder_names.index("leg2_femur_cyl")] == 0
+    assert channel_of[0x200 + robot.cylinder_names.index("leg1_femur_cyl")] == 1
+    assert channel_of[0x200 + robot.cylinder_names.index("manip_2_p")] == 2
+    np.testing.assert_allclose(m.measured(), target, atol=3e-3)
+    cylinders = m.cylinder_states[-1].cylinders
+    assert [c.name for c in cylinders] == list(robot.cylinder_names)
+    for c, spec in zip(cylinders, robot.cylinders):
+        assert c.force == pytest.approx(c.pressure_a * spec.cap_area - c.pressure_b * spec.annulus_area, rel=1e-9)
+        assert c.state == c.STATE_ACTIVE and c.length == pytest.approx(c.extension + spec.retracted_length)
+    state = m.last_diagnostic("hydraulics_driver: state")
+    assert state.level == b"\x00" and state.message == "ENABLED/ACTIVE"
+
+
+def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
+    m = machine(command_timeout=0.05)
+    m.enable_and_follow()
+    m.target = None
+    stopped = time.monotonic()
+    assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
+    assert time.monotonic() - stopped < 0.05 + 0.05  # timeout + a few periods of executor latency
+    m.spin(0.1)
+    quiet = time.time()
+    m.spin(0.2)
+    assert not [f for f in m.sniffer.since(quiet) if 0x200 <= f[2] < 0x21E], "set-points while holding"
+    status = m.last_diagnostic("hydraulics_driver: state")
+    assert status.message == "ENABLED/HOLD" and status.level == b"\x01"
+    requested = time.time()
+    response = m.call("estop", Trigger.Request())
+    assert response.success
+    estops = [f for f in m.sniffer.since(requested) if f[2] == 0x010]
+    assert len({f[1] for f in estops}) == 3, "an e-stop frame on every channel"
+    # From the request reaching the driver to the frames on the bus: well within one period.
+    assert max(f[0] for f in estops[:3]) - m.driver.estop_received_at < m.driver.config.setpoint_period
+    assert max(f[0] for f in estops[:3]) - requested < 0.1  # including the DDS round trip of the service
+    assert m.spin(1.0, lambda: m.state() == "ESTOP")
+
+
+@pytest.mark.parametrize(
+    ("inject", "expected"),
+    [
+        (lambda c: setattr(c.faults, "heartbeat_loss", True), "controller heartbeat lost"),
+        (lambda c: setattr(c.faults, "corrupt_checksum", True), "checksum error"),
+        (lambda c: setattr(c.faults, "freeze_feedback_counter", True), "stale feedback"),
+        (lambda c: c.inject_axis_fault(25), "EMCY from manip_2_p"),
+    ],
+    ids=["heartbeat_loss", "checksum", "stale", "axis_fault"],
+)
+def test_fault_injection_is_reported_and_needs_a_reset(machine, inject, expected) -> None:
+    m = machine()
+    m.enable_and_follow()
+    inject(m.sim.controller)
+    assert m.spin(2.0, lambda: m.state() == "FAULT")
+    assert m.spin(1.0, lambda: expected in (m.last_diagnostic("hydraulics_driver: state") or DiagnosticArray()).message)
+    assert m.last_diagnostic("hydraulics_driver: state").level == b"\x02"
+    m.sim.controller.faults.__init__()
+    m.spin(0.3)
+    assert m.state() == "FAULT", "faults latch"
+    assert not m.call("enable", SetBool.Request(data=True)).success
+    assert m.call("reset_faults", Trigger.Request()).success
+    assert m.state() == "DISABLED"
+    m.spin(0.3)
+    m.target = m.measured()
+    assert m.call("enable", SetBool.Request(data=True)).success
+    seen = []
+    assert m.spin(3.0, lambda: seen.append(m.state()) or m.state() == "ENABLED/ACTIVE"), m.driver.core.machine.faults
+    assert "ENABLED/HOLD" in seen and seen.index("ENABLED/HOLD") < seen.index("ENABLED/ACTIVE")
+
+
+def test_malformed_frames_and_bad_commands_leave_the_node_running(machine, channel_names, codec) -> None:
+    m = machine()
+    m.enable_and_follow()
+    rogue = can.Bus(interface="virtual", channel=channel_names[0])
+    try:
+        rogue.send(can.Message(arbitration_id=0x555, data=b"\x01", is_extended_id=False))
+        rogue.send(can.Message(arbitration_id=0x300, data=b"\x01\x02\x03", is_extended_id=False))
+        rogue.send(can.Message(arbitration_id=0x7FF, data=b"", is_extended_id=False))
+        rogue.send(can.Message(arbitration_id=0x12345, data=b"\x00" * 8, is_extended_id=True))
+    finally:
+        rogue.shutdown()
+    for names, position in (
+        (["leg1_coxa"], [0.0]),
+        (list(m.driver.core.robot.joint_names), [float("nan")] * 24),
+        (list(m.driver.core.robot.joint_names), [0.0] * 23),
+    ):
+        msg = JointCommand()
+        msg.name, msg.position = names, position
+        m.commands.publish(msg)
+    count = len(m.joint_states)
+    m.spin(1.0)
+    assert len(m.joint_states) > count + 20, "still publishing"
+    assert m.state() == "ENABLED/ACTIVE"
+    stats = m.driver.core.channel_stats[0]
+    assert stats["unknown_ids"] >= 3 and stats["malformed"] >= 1
+    assert m.driver.core.stats["rejected_commands"] == 3
+    can_status = m.last_diagnostic("hydraulics_driver: can legs_left")
+    values = {kv.key: kv.value for kv in can_status.values}
+    assert int(values["unknown_ids"]) >= 3
+
+
+def test_bus_errors_fault_and_the_bus_is_reopened(machine) -> None:
+    m = machine(reopen_backoff_initial=0.05)
+    m.enable_and_follow()
+    channel = m.driver.buses.channels[2]
+
+    def broken(*args, **kwargs):
+        raise can.CanOperationError("bus-off (injected)")
+
+    channel.bus.send = broken
+    assert m.spin(2.0, lambda: m.state() == "FAULT")
+    assert any("bus error on arm" in f for f in m.driver.core.machine.faults)
+    assert m.spin(2.0, lambda: m.driver.core.channel_stats[2]["reopens"] >= 1)
+    assert m.driver.buses.channels[2].is_open
+    assert m.call("reset_faults", Trigger.Request()).success
+    m.spin(0.3)
+    m.target = m.measured()
+    assert m.call("enable", SetBool.Request(data=True)).success
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE"), m.driver.core.machine.faults
+
+
+def test_can_traffic_is_logged(machine, tmp_path) -> None:
+    log = tmp_path / "can.asc"
+    m = machine(can_log_file=str(log))
+    m.enable_and_follow()
+    m.spin(0.3)
+    m.driver.buses.close()
+    frames = list(can.ASCReader(str(log)))
+    ids = {f.arbitration_id for f in frames}
+    assert {0x100, 0x700, 0x200, 0x300} <= ids  # control and heartbeat, set-points and feedback
+    assert {f.is_rx for f in frames} == {True, False}
