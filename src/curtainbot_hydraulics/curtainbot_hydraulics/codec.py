@@ -11,7 +11,6 @@ Database errors are re-raised as HydraulicsConfigError, codec errors as CodecErr
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,6 +68,10 @@ class _Field:
     offset: float
     raw_min: int
     raw_max: int
+    minimum: float  # physical range from the database
+    maximum: float
+    tolerance: float
+    choices: frozenset[int] | None  # the defined values of an enumeration
 
 
 def _layout(message: Message) -> list[_Field]:
@@ -78,8 +81,22 @@ def _layout(message: Message) -> list[_Field]:
             raise HydraulicsConfigError(f"{message.name}.{s.name}: only little-endian integer signals are supported")
         raw_min = -(1 << (s.length - 1)) if s.is_signed else 0
         raw_max = (1 << (s.length - 1)) - 1 if s.is_signed else (1 << s.length) - 1
+        choices = frozenset(int(k) for k in s.choices) if s.choices else None
         fields.append(
-            _Field(s.name, s.start, (1 << s.length) - 1, s.is_signed, float(s.scale), float(s.offset), raw_min, raw_max)
+            _Field(
+                s.name,
+                s.start,
+                (1 << s.length) - 1,
+                s.is_signed,
+                float(s.scale),
+                float(s.offset),
+                raw_min,
+                raw_max,
+                float(s.minimum),
+                float(s.maximum),
+                1e-9 * max(1.0, abs(float(s.scale))),
+                choices,
+            )
         )
     return fields
 
@@ -101,7 +118,7 @@ class Codec:
         self.database = database
         self._by_name: dict[str, Message] = {m.name: m for m in database.messages}
         self._by_id: dict[int, Message] = {m.frame_id: m for m in database.messages}
-        self._ranges: dict[str, list[tuple[str, float, float, float, frozenset[int] | None]]] = {}
+        self._signal_names: dict[str, set[str]] = {}
         self._layouts: dict[str, list[_Field]] = {}
         for message in database.messages:
             names = {s.name for s in message.signals}
@@ -111,13 +128,7 @@ class Codec:
             checksum = message.get_signal_by_name("checksum")
             if checksum.start != 8 * (message.length - 1) or checksum.length != 8:
                 raise HydraulicsConfigError(f"{message.name}: checksum must be the last byte")
-            rows = []
-            for s in message.signals:
-                if s.name in PROTOCOL_SIGNALS:
-                    continue
-                choices = frozenset(int(k) for k in s.choices) if s.choices else None
-                rows.append((s.name, float(s.minimum), float(s.maximum), float(s.scale), choices))
-            self._ranges[message.name] = rows
+            self._signal_names[message.name] = {s.name for s in message.signals} - set(PROTOCOL_SIGNALS)
             self._layouts[message.name] = _layout(message)
 
     @classmethod
@@ -144,41 +155,46 @@ class Codec:
 
     def check(self, name: str, values: Mapping[str, float]) -> None:
         """Raise SignalRangeError (or CodecError) unless `values` is a valid, complete payload."""
-        rows = self._ranges.get(name)
-        if rows is None:
-            raise CodecError(f"no frame {name!r} in the database", frame=name)
-        expected = {row[0] for row in rows}
-        if set(values) != expected:
-            raise CodecError(f"{name}: signals {sorted(values)} given, expected {sorted(expected)}", frame=name)
-        for signal, minimum, maximum, scale, choices in rows:
-            value = values[signal]
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise CodecError(f"{name}.{signal}: {value!r} is not a number", frame=name, signal=signal) from None
-            tolerance = 1e-9 * max(1.0, abs(scale))
-            if not math.isfinite(value) or value < minimum - tolerance or value > maximum + tolerance:
-                raise SignalRangeError(name, signal, value, minimum, maximum)
-            if choices is not None and int(value) not in choices:
-                raise SignalRangeError(name, signal, value, min(choices), max(choices))
+        self._pack(name, values, 0)
 
     def encode(self, name: str, values: Mapping[str, float], counter: int) -> bytes:
         """The payload of frame `name`: physical `values` (every non-protocol signal), the counter and checksum."""
-        self.check(name, values)
-        message = self._by_name[name]
+        message = self._by_name.get(name)
+        if message is None:
+            raise CodecError(f"no frame {name!r} in the database", frame=name)
+        data = bytearray(self._pack(name, values, counter).to_bytes(message.length, "little"))
+        data[-1] = frame_checksum(message.frame_id, data)
+        return bytes(data)
+
+    def _pack(self, name: str, values: Mapping[str, float], counter: int) -> int:
+        """Range-check `values` and pack them with the counter into the frame's bits (checksum 0)."""
+        fields = self._layouts.get(name)
+        if fields is None:
+            raise CodecError(f"no frame {name!r} in the database", frame=name)
+        if values.keys() != self._signal_names[name]:
+            raise CodecError(
+                f"{name}: signals {sorted(values)} given, expected {sorted(self._signal_names[name])}", frame=name
+            )
         word = 0
-        for f in self._layouts[name]:
+        for f in fields:
             if f.name == "counter":
                 raw = counter % COUNTER_MODULO
             elif f.name == "checksum":
                 continue
             else:
-                raw = round((float(values[f.name]) - f.offset) / f.scale)
+                value = values[f.name]
+                try:
+                    value = float(value)
+                except (TypeError, ValueError):
+                    raise CodecError(f"{name}.{f.name}: {value!r} is not a number", frame=name, signal=f.name) from None
+                if not (f.minimum - f.tolerance <= value <= f.maximum + f.tolerance):  # False for NaN
+                    raise SignalRangeError(name, f.name, value, f.minimum, f.maximum)
+                if f.choices is not None and value not in f.choices:
+                    raise SignalRangeError(name, f.name, value, min(f.choices), max(f.choices))
+                raw = round((value - f.offset) / f.scale)
                 raw = min(max(raw, f.raw_min), f.raw_max)
             word |= (raw & f.mask) << f.start
-        data = bytearray(word.to_bytes(message.length, "little"))
-        data[-1] = frame_checksum(message.frame_id, data)
-        return bytes(data)
+        return word
 
     def decode(self, frame_id: int, data: bytes | bytearray) -> DecodedFrame:
         """Decode a received frame; raise UnknownFrameError, CodecError (length) or ChecksumError."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from curtainbot_hydraulics.exceptions import CommandRejectedError
 from curtainbot_hydraulics.torque_allocation import allocate_torque
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_geometry import MIN_MOMENT_ARM
@@ -79,6 +80,13 @@ class CylinderMapping:
             members = np.flatnonzero(self.cylinders.joint_index == j)
             if len(members) > 1:
                 self.module_cylinders[j] = members
+        # The geometries' triangle parameters as arrays, for one vectorized pass per command
+        # (the same law of cosines as CylinderGeometry; the tests check them against each other).
+        geometries = self.cylinders.geometries
+        self._a = np.array([g.parent_radius for g in geometries])
+        self._b = np.array([g.child_radius for g in geometries])
+        self._h = np.array([g.axial_offset for g in geometries])
+        self._psi0 = np.array([g.psi0 for g in geometries])
         self.single_cylinders = np.array(
             [c for c in range(len(specs)) if self.cylinders.joint_index[c] not in self.module_cylinders]
         )
@@ -88,13 +96,14 @@ class CylinderMapping:
         """Clamped cylinder set-points for joint positions [rad], velocities [rad/s], torques [N m]."""
         cs = self.cylinders
         clamps: list[Clamp] = []
-        extension = cs.lengths(q) - cs.retracted_length
+        q, qd, tau = (np.asarray(v, dtype=float) for v in (q, qd, tau))
+        lengths, arms = self.lengths_and_moment_arms(q)
+        extension = lengths - cs.retracted_length
         extension = self._clamp(
             "extension", extension, self.min_extension, self.max_extension, "stroke less cushion", clamps
         )
-        velocity = cs.cylinder_velocities(q, qd)
+        velocity = arms * qd[cs.joint_index]
         velocity = self._clamp("velocity", velocity, -cs.max_velocity, cs.max_velocity, "max_velocity", clamps)
-        arms = cs.moment_arms(q)
         force = np.zeros(len(self.cylinder_names))
         saturated: list[str] = []
         singles = self.single_cylinders
@@ -108,6 +117,15 @@ class CylinderMapping:
                 saturated.append(self.joint_names[j])
         force = self._clamp("force", force, -cs.max_pull_force, cs.max_push_force, "force limit", clamps)
         return CylinderSetpoints(extension, velocity, force, tuple(clamps), tuple(saturated))
+
+    def lengths_and_moment_arms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pin-to-pin lengths L [m] and moment arms dL/dtheta [m/rad] of the 30 cylinders at q [rad]."""
+        if q.shape != (len(self.joint_names),):
+            raise CommandRejectedError(f"expected {len(self.joint_names)} joint positions, got shape {q.shape}")
+        psi = self._psi0 + q[self.cylinders.joint_index]
+        ab = self._a * self._b
+        lengths = np.sqrt(self._a**2 + self._b**2 + self._h**2 - 2.0 * ab * np.cos(psi))
+        return lengths, ab * np.sin(psi) / lengths
 
     def _clamp(
         self, quantity: str, values: np.ndarray, lower: np.ndarray, upper: np.ndarray, bound: str, clamps: list[Clamp]

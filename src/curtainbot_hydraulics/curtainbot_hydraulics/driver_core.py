@@ -203,7 +203,8 @@ class HydraulicsDriverCore:
         state = int(s["axis_state"])
         self.axis_state[i] = state
         if state == AxisState.FAULT and now > self.reset_grace_until:
-            self._fault(f"axis {self.robot.cylinder_names[i]} in FAULT ({fault_name(int(self.fault_code[i]))})", now)
+            # One latched reason per channel (not one per axis); the axes are in cylinder_states.
+            self._fault(f"axes in FAULT on {self.layout.channels[channel].name}", now)
 
     def _handle_heartbeat(self, channel: int, s: dict[str, float], counter: int, now: float) -> None:
         if self.heartbeat_counter[channel] == counter:
@@ -422,15 +423,13 @@ class HydraulicsDriverCore:
         self.pending = False
         sp = self.latest
         mode = float(self.mode)
-        frames = []
-        for i, name in enumerate(self.setpoint_names):
-            frames.append(
-                self._encode(
-                    int(self.cylinder_channel[i]),
-                    name,
-                    {"position": sp.extension[i], "velocity": sp.velocity[i], "force": sp.force[i], "mode": mode},
-                )
+        channels = self.cylinder_channel.tolist()
+        frames = [
+            self._encode(channels[i], name, {"position": x, "velocity": v, "force": f, "mode": mode})
+            for i, (name, x, v, f) in enumerate(
+                zip(self.setpoint_names, sp.extension.tolist(), sp.velocity.tolist(), sp.force.tolist())
             )
+        ]
         self.setpoint_extension[:] = sp.extension
         self.stats["setpoint_cycles"] += 1
         return frames

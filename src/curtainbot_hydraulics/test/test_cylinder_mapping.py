@@ -101,3 +101,11 @@ def test_clamps_say_what_was_clamped(robot, mapping, nominal_q) -> None:
     assert any(t.startswith("leg3_tibia_cyl force") for t in text), text
     assert sp.saturated_joints == ("manip_2",)
     assert np.all(sp.extension <= mapping.max_extension) and np.all(sp.extension >= mapping.min_extension)
+
+
+def test_vectorized_geometry_matches_the_model(robot, mapping, nominal_q) -> None:
+    for shift in (-0.3, 0.0, 0.2):
+        q = nominal_q + shift
+        lengths, arms = mapping.lengths_and_moment_arms(q)
+        np.testing.assert_allclose(lengths, mapping.cylinders.lengths(q), rtol=1e-12)
+        np.testing.assert_allclose(arms, mapping.cylinders.moment_arms(q), rtol=1e-12, atol=1e-15)

@@ -196,9 +196,11 @@ def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
     m = machine(command_timeout=0.05)
     m.enable_and_follow()
     m.target = None
-    stopped = time.monotonic()
     assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
-    assert time.monotonic() - stopped < 0.05 + 0.05  # timeout + a few periods of executor latency
+    # Steady clock, last command received -> HOLD: the timeout plus the control timer's period and the
+    # latency of one shared executor thread on a loaded machine (the fake-clock test is exact).
+    assert time.monotonic() - m.driver.core.last_command_time < 0.05 + 0.05
+    assert m.driver.core.stats["watchdog_trips"] == 1
     m.spin(0.1)
     quiet = time.time()
     m.spin(0.2)
