@@ -54,6 +54,9 @@ TRAJECTORY = {
     "swing_height": 0.1,
     "swing_frequency": 1.0,
 }
+# Large, fast end-effector targets: torque and joint-limit rows become active, so the
+# backend (not the unconstrained fast path) solves many levels. For the backend table.
+SATURATING = {**TRAJECTORY, "ee_amplitude": [0.2, 0.15, 0.2], "ee_frequency": 1.0}
 VARIANTS = {"six_feet": (), "tripod": (1, 3, 5)}  # swing legs (0-based): leg2, leg4, leg6
 
 
@@ -81,7 +84,8 @@ def initial_state(robot) -> RobotState:
     )
 
 
-def run_ours(variant: str, cycles: int, backend: str = "daqp") -> dict:
+def run_ours(variant: str, cycles: int, backend: str = "daqp", trajectory: dict | None = None) -> dict:
+    trajectory = TRAJECTORY if trajectory is None else trajectory
     robot = load_robot_config(default_config_path())
     config = load_wbc_config(default_wbc_config_path())
     config = dataclasses.replace(config, backend=backend)
@@ -94,14 +98,22 @@ def run_ours(variant: str, cycles: int, backend: str = "daqp") -> dict:
     ee0, base0 = dyn.frame_placement(dyn.ee_frame).copy(), dyn.frame_placement(dyn.base_frame).copy()
     feet0 = [dyn.frame_placement(f).translation.copy() for f in dyn.foot_frames]
     swing = VARIANTS[variant]
-    times, failed, ee_error = [], 0, 0.0
+    times, failed, ee_error, qp_levels = [], 0, 0.0, 0
+    backend_solve = controller.solver.backend.solve
+
+    def counting_solve(*args, **kwargs):  # counts the levels that needed the QP (an active inequality)
+        nonlocal qp_levels
+        qp_levels += 1
+        return backend_solve(*args, **kwargs)
+
+    controller.solver.backend.solve = counting_solve
     for k in range(cycles):
         t = k * DT
-        p, dp, ddp = _sine(TRAJECTORY["ee_amplitude"], TRAJECTORY["ee_frequency"], t)
+        p, dp, ddp = _sine(trajectory["ee_amplitude"], trajectory["ee_frequency"], t)
         ee = FrameTarget(ee0.translation + p, ee0.rotation, dp, np.zeros(3), ddp, np.zeros(3))
-        p, dp, ddp = _sine(TRAJECTORY["trunk_amplitude"], TRAJECTORY["trunk_frequency"], t)
+        p, dp, ddp = _sine(trajectory["trunk_amplitude"], trajectory["trunk_frequency"], t)
         trunk = FrameTarget(base0.translation + p, base0.rotation, dp, np.zeros(3), ddp, np.zeros(3))
-        z, dz, ddz = _lift(TRAJECTORY["swing_height"], TRAJECTORY["swing_frequency"], t)
+        z, dz, ddz = _lift(trajectory["swing_height"], trajectory["swing_frequency"], t)
         feet = [
             FootTarget(True, feet0[i], np.zeros(3), np.zeros(3))
             if i not in swing
@@ -124,7 +136,12 @@ def run_ours(variant: str, cycles: int, backend: str = "daqp") -> dict:
         v = v + vdot * DT
         q = pin.integrate(model, q, v * DT)
         ee_error = float(np.linalg.norm(dyn.frame_placement(dyn.ee_frame).translation - ee.position))
-    return {"times_us": [1e6 * x for x in times], "failed_solves": failed, "final_ee_error_m": ee_error}
+    return {
+        "times_us": [1e6 * x for x in times],
+        "failed_solves": failed,
+        "final_ee_error_m": ee_error,
+        "qp_levels": qp_levels,
+    }
 
 
 def scenario(variant: str, cycles: int) -> dict:
@@ -213,16 +230,17 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(summarize(variant, placo["implementation"], placo))
     backends = []
     for backend in ("daqp", "qpsolvers:daqp", "qpsolvers:quadprog", "qpsolvers:proxqp"):
-        backends.append(
-            summarize("tripod", f"curtainbot_wbc ({backend})", run_ours("tripod", args.backend_cycles, backend))
-        )
+        run = run_ours("tripod", args.backend_cycles, backend, SATURATING)
+        row = summarize("tripod_saturating", f"curtainbot_wbc ({backend})", run)
+        backends.append({**row, "qp_levels": run["qp_levels"]})
 
-    header = f"{'variant':9s} {'implementation':32s} {'median':>8s} {'p90':>8s} {'p99':>8s} {'max':>8s} {'failed':>6s}"
+    header = f"{'variant':17s} {'implementation':32s} {'median':>8s} {'p90':>8s} {'p99':>8s} {'max':>8s} {'failed':>6s}"
     print(header + "   [us per control cycle]")
     for row in rows + backends:
+        extra = f"  ({row['qp_levels']} levels through the QP)" if "qp_levels" in row else ""
         print(
-            f"{row['variant']:9s} {row['implementation']:32s} {row['median_us']:8.0f} {row['p90_us']:8.0f} "
-            f"{row['p99_us']:8.0f} {row['max_us']:8.0f} {row['failed_solves']:6d}"
+            f"{row['variant']:17s} {row['implementation']:32s} {row['median_us']:8.0f} {row['p90_us']:8.0f} "
+            f"{row['p99_us']:8.0f} {row['max_us']:8.0f} {row['failed_solves']:6d}{extra}"
         )
     ratios = {}
     for variant in VARIANTS:

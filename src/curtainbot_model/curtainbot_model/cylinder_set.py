@@ -87,6 +87,16 @@ class CylinderSet:
             raise ModelError(f"expected {len(self.cylinder_names)} cylinder lengths, got shape {lengths.shape}")
         return np.array([self.geometries[c].joint_angle(lengths[c]) for c in self.primary_cylinder])
 
+    def joint_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`torque_limits` and `velocity_limits` at once (one moment-arm evaluation): the
+        controller's per-cycle call."""
+        arms = self.moment_arms(q)
+        at_push, at_pull = arms * self.max_push_force, -arms * self.max_pull_force
+        lower = np.bincount(self.joint_index, np.minimum(at_push, at_pull), self._joint_count)
+        upper = np.bincount(self.joint_index, np.maximum(at_push, at_pull), self._joint_count)
+        speeds = (self.max_velocity / np.abs(arms))[self._cylinders_of_joint].min(axis=1)
+        return lower, upper, speeds
+
     def torque_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State-dependent joint torque bounds [N m] from the cylinder force limits.
 

@@ -235,9 +235,7 @@ class WholeBodyController:
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift = layout.contact_jacobian, layout.contact_drift
         for k, leg in enumerate(layout.stance):
-            frame = dyn.foot_frames[leg]
-            jc[3 * k : 3 * k + 3] = dyn.frame_jacobian(frame)[:3]
-            drift[3 * k : 3 * k + 3] = dyn.frame_drift(frame)[:3]
+            jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.point_jacobian_and_drift(dyn.foot_frames[leg])
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         # Level 1: floating-base dynamics and fixed stance feet (equalities) ...
         eq, eq_target = layout.equalities, layout.equality_targets
@@ -250,10 +248,10 @@ class WholeBodyController:
         rows = layout.inequalities
         rows[layout.torque_rows, :nv] = mass[actuated]
         rows[layout.torque_rows, nv:] = -f0 * jc[:, actuated].T
-        tau_low, tau_high = self.cylinders.torque_limits(joint_q)
+        tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
         layout.lower[layout.torque_rows] = tau_low - nle[actuated]
         layout.upper[layout.torque_rows] = tau_high - nle[actuated]
-        low, high = self._acceleration_bounds(joint_q, joint_v)
+        low, high = self._acceleration_bounds(joint_q, joint_v, speed)
         layout.lower[layout.joint_rows], layout.upper[layout.joint_rows] = low, high
 
         blocks, tasks = layout.blocks, cfg.tasks
@@ -291,7 +289,8 @@ class WholeBodyController:
             raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
         joint_vdot = vdot[actuated]
         desired_q, desired_v = self._integrate(joint_q, joint_v, joint_vdot)
-        feet = [dyn.frame_placement(dyn.foot_frames[leg]).translation for leg in layout.stance]
+        placements = dyn.data.oMf
+        feet = [placements[dyn.foot_frames[leg]].translation for leg in layout.stance]
         return WbcCommand(
             joint_positions=desired_q,
             joint_velocities=desired_v,
@@ -305,14 +304,16 @@ class WholeBodyController:
             cycle_time=time.perf_counter() - started,
         )
 
-    def _acceleration_bounds(self, joint_q: np.ndarray, joint_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _acceleration_bounds(
+        self, joint_q: np.ndarray, joint_v: np.ndarray, speed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Joint acceleration bounds that stop each joint inside its position limits within the
-        horizon and keep its speed inside the cylinders' flow limit."""
+        horizon and keep its speed inside the cylinders' flow limit `speed` [rad/s]."""
         horizon = self.config.limit_horizon
-        speed = self.cylinders.velocity_limits(joint_q)
-        travel = joint_v * horizon
-        low = np.maximum(2.0 * (self.joint_lower - joint_q - travel) / horizon**2, (-speed - joint_v) / horizon)
-        high = np.minimum(2.0 * (self.joint_upper - joint_q - travel) / horizon**2, (speed - joint_v) / horizon)
+        stopping = joint_q + joint_v * horizon
+        gain = 2.0 / horizon**2
+        low = np.maximum(gain * (self.joint_lower - stopping), (-speed - joint_v) / horizon)
+        high = np.minimum(gain * (self.joint_upper - stopping), (speed - joint_v) / horizon)
         return np.minimum(low, high), np.maximum(low, high)  # past a limit: the braking band stays feasible
 
     def _integrate(

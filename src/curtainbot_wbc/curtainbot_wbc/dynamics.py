@@ -102,6 +102,13 @@ class WholeBodyDynamics:
         """Jdot v of a frame (classical acceleration at zero joint acceleration), 6-vector."""
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector
 
+    def point_jacobian_and_drift(self, frame: int) -> tuple[np.ndarray, np.ndarray]:
+        """Linear rows of a frame's Jacobian and its Jdot v (a point contact's)."""
+        return (
+            pin.getFrameJacobian(self.model, self.data, frame, LWA)[:3],
+            pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).linear,
+        )
+
     def frame_placement(self, frame: int) -> pin.SE3:
         return self.data.oMf[frame]
 
