@@ -34,7 +34,7 @@ import pinocchio as pin
 from ament_index_python.packages import get_package_share_directory
 
 from curtainbot_model.config import default_config_path, load_robot_config
-from curtainbot_model.model_report import STANDING_FOOT_IN_LEG, standing_leg_configuration
+from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_model.urdf_generator import conservative_joint_limits
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.controller import WbcTargets, WholeBodyController
@@ -73,15 +73,7 @@ def _lift(height: float, frequency: float, t: float) -> tuple[float, float, floa
 
 def initial_state(robot) -> RobotState:
     joints = {**standing_leg_configuration(robot), **ARM_POSTURE}
-    height = -STANDING_FOOT_IN_LEG[2] + robot.legs[0].foot_radius
-    return RobotState(
-        np.array([0.0, 0.0, height]),
-        np.array([0.0, 0.0, 0.0, 1.0]),
-        np.zeros(3),
-        np.zeros(3),
-        np.array([joints[n] for n in robot.joint_names]),
-        np.zeros(len(robot.joint_names)),
-    )
+    return RobotState.at_rest(standing_base_height(robot), [joints[n] for n in robot.joint_names])
 
 
 def run_ours(variant: str, cycles: int, backend: str = "daqp", trajectory: dict | None = None) -> dict:

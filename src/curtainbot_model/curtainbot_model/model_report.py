@@ -48,6 +48,11 @@ def standing_leg_configuration(config: RobotConfig) -> dict[str, float]:
     return joints
 
 
+def standing_base_height(config: RobotConfig) -> float:
+    """base_link's height [m] with every foot on its nominal foothold on flat ground."""
+    return -STANDING_FOOT_IN_LEG[2] - config.legs[0].mount_xyz[2] + config.legs[0].foot_radius
+
+
 def sweep_arm(config: RobotConfig, payload_mass: float) -> dict:
     """Sweep the arm's joint space; return the report's figures."""
     model = build_model_with_payload(config, payload_mass)
@@ -57,7 +62,7 @@ def sweep_arm(config: RobotConfig, payload_mass: float) -> dict:
     index_q = {n: model.joints[model.getJointId(n)].idx_q for n in names}
     index_v = {n: model.joints[model.getJointId(n)].idx_v for n in names}
     legs = standing_leg_configuration(config)
-    base_height = -STANDING_FOOT_IN_LEG[2] - config.legs[0].mount_xyz[2] + config.legs[0].foot_radius
+    base_height = standing_base_height(config)
     q = pin.neutral(model)
     q[2] = base_height
     for name, value in legs.items():

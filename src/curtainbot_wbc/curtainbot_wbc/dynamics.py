@@ -31,6 +31,19 @@ class RobotState:
     joint_positions: np.ndarray  # [rad] (24)
     joint_velocities: np.ndarray  # [rad/s] (24)
 
+    @classmethod
+    def at_rest(cls, base_height: float, joint_positions: np.ndarray) -> RobotState:
+        """Level and still, base_link `base_height` [m] above odom's origin."""
+        joints = np.array(joint_positions, dtype=float)
+        return cls(
+            np.array([0.0, 0.0, base_height]),
+            np.array([0.0, 0.0, 0.0, 1.0]),
+            np.zeros(3),
+            np.zeros(3),
+            joints,
+            np.zeros(joints.size),
+        )
+
 
 class WholeBodyDynamics:
     """Pinocchio model and data of the robot, with name-based index maps."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from curtainbot_model.config import RobotConfig, default_config_path, load_robot_config
-from curtainbot_model.model_report import STANDING_FOOT_IN_LEG, standing_leg_configuration
+from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_wbc.config import WbcConfig, default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.controller import WbcTargets, WholeBodyController
 from curtainbot_wbc.dynamics import RobotState
@@ -37,15 +37,7 @@ def standing_joints(robot: RobotConfig) -> np.ndarray:
 
 @pytest.fixture
 def standing_state(robot: RobotConfig, standing_joints: np.ndarray) -> RobotState:
-    height = -STANDING_FOOT_IN_LEG[2] + robot.legs[0].foot_radius
-    return RobotState(
-        np.array([0.0, 0.0, height]),
-        np.array([0.0, 0.0, 0.0, 1.0]),
-        np.zeros(3),
-        np.zeros(3),
-        standing_joints.copy(),
-        np.zeros(len(standing_joints)),
-    )
+    return RobotState.at_rest(standing_base_height(robot), standing_joints)
 
 
 @pytest.fixture
