@@ -12,7 +12,7 @@ PIP_VERSION="26.3"
 
 log() { printf '[bootstrap] %s\n' "$*" >&2; }
 
-hash_of() { sha256sum "$@" | sha256sum | cut -c1-16; }
+hash_of() { cat "$@" | sha256sum | cut -c1-16; }  # content only: one venv may serve several checkouts
 
 # 1. Virtual environment with the pinned closure of requirements.lock.
 lock_hash="$(hash_of "$WS/requirements.lock")"

@@ -1,5 +1,5 @@
 """CurtainBot planner: gaits, trunk motion, fixed-point turning and installation tasks.
 
-The pure-Python core and the `planner` node are built in the planner issue (#6); the
-package exists now so that the workspace layout, dependencies and builds are settled.
+The core modules (everything except `planner_node` and `conversions`) are plain Python on
+numpy and Pinocchio and never import rclpy; `MotionPlanner` is their entry point.
 """

@@ -1,0 +1,120 @@
+"""Installation tasks as phased end-effector plans in the world frame.
+
+Wall (vertical panel onto a facade mark: ee_link x horizontal, pointing at the facade),
+ceiling (panel overhead, pressed upward: ee_link x up) and floor (laid face-up onto the
+floor: ee_link x down). The panel target is ee_link's pose at release. The phases, each
+rest-to-rest (so a phase boundary never steps a target):
+
+    pick      hold the start pose, suction on (the WBC carries the panel's mass from here)
+    lift      up by lift_height
+    approach  to the approach standoff (approach_standoff before the target along its -x),
+              turning the panel to the target orientation on the way
+    align     close to the dock standoff with the orientation held on the target's, so the
+              panel arrives square to the mark (the tolerance here is the fine one)
+    dock      the slow final approach along the target's x onto the mark / surface
+    release   hold at the target, suction off
+    retract   back along -x by retract_distance
+
+Each phase carries its position / orientation tolerance (checked at its end) and its
+timeout (from its start). `plan_pose_adjustment` is the paper's walking-while-adjusting:
+the panel turns by a commanded rotation while its position is held in odom.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from curtainbot_planner.end_effector_plan import EndEffectorPlan, Phase, PoseSegment
+from curtainbot_planner.exceptions import InfeasibleGoalError
+from curtainbot_planner.planner_config import TaskConfig
+
+ORIENTATION_SLACK = math.radians(10.0)  # [rad] how far a target's x axis may deviate from the task's
+
+
+class TaskType(enum.IntEnum):
+    WALL = 0  # InstallPanel.Goal.TASK_WALL
+    CEILING = 1
+    FLOOR = 2
+
+
+def check_task_target(task: TaskType, target_rotation: np.ndarray) -> None:
+    """Reject a target whose ee_link x axis does not suit the task (with the reason)."""
+    x_axis = np.asarray(target_rotation)[:, 0]
+    if task is TaskType.WALL:
+        tilt = abs(math.asin(max(-1.0, min(1.0, float(x_axis[2])))))
+        if tilt > ORIENTATION_SLACK:
+            raise InfeasibleGoalError(
+                f"wall target: ee_link x must be horizontal (pointing at the facade), it is tilted {math.degrees(tilt):.1f} deg"
+            )
+        return
+    wanted = np.array([0.0, 0.0, 1.0 if task is TaskType.CEILING else -1.0])
+    angle = math.acos(max(-1.0, min(1.0, float(x_axis @ wanted))))
+    if angle > ORIENTATION_SLACK:
+        direction = "up (+z)" if task is TaskType.CEILING else "down (-z)"
+        raise InfeasibleGoalError(
+            f"{task.name.lower()} target: ee_link x must point {direction}, it is {math.degrees(angle):.1f} deg off"
+        )
+
+
+def build_installation_phases(
+    task: TaskType,
+    t0: float,
+    start_position: np.ndarray,
+    start_rotation: np.ndarray,
+    target_position: np.ndarray,
+    target_rotation: np.ndarray,
+    panel_mass: float,
+    config: TaskConfig,
+) -> EndEffectorPlan:
+    """The seven phases from the current ee_link pose to the released, retracted panel."""
+    check_task_target(task, target_rotation)
+    target_position = np.asarray(target_position, dtype=float)
+    x_target = np.asarray(target_rotation)[:, 0]
+    lift = np.asarray(start_position) + np.array([0.0, 0.0, config.lift_height])
+    approach = target_position - config.approach_standoff * x_target
+    dock_start = target_position - config.dock_standoff * x_target
+    retract = target_position - config.retract_distance * x_target
+    waypoints = [
+        # name, end position, end rotation, suction, payload
+        ("pick", start_position, start_rotation, True, panel_mass),
+        ("lift", lift, start_rotation, True, panel_mass),
+        ("approach", approach, target_rotation, True, panel_mass),
+        ("align", dock_start, target_rotation, True, panel_mass),
+        ("dock", target_position, target_rotation, True, panel_mass),
+        ("release", target_position, target_rotation, False, 0.0),
+        ("retract", retract, target_rotation, False, 0.0),
+    ]
+    phases = []
+    t = t0
+    position, rotation = np.asarray(start_position, dtype=float), np.asarray(start_rotation, dtype=float)
+    for name, end_position, end_rotation, suction, payload in waypoints:
+        spec = config.phases[name]
+        segment = PoseSegment.rest_to_rest(t, spec.duration, position, rotation, end_position, end_rotation)
+        phases.append(
+            Phase(name, segment, suction, payload, spec.position_tolerance, spec.orientation_tolerance, spec.timeout)
+        )
+        t += spec.duration
+        position, rotation = np.asarray(end_position, dtype=float), np.asarray(end_rotation, dtype=float)
+    return EndEffectorPlan(phases)
+
+
+def plan_pose_adjustment(
+    t0: float,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    rotation_change: np.ndarray,
+    duration: float,
+    payload_mass: float,
+    position_tolerance: float,
+    orientation_tolerance: float,
+) -> EndEffectorPlan:
+    """Turn the held panel by the world-frame rotation vector `rotation_change` [rad] in
+    `duration` [s], its position held in odom (walking while adjusting the pose)."""
+    target_rotation = pin.exp3(np.asarray(rotation_change, dtype=float)) @ rotation
+    segment = PoseSegment.rest_to_rest(t0, duration, position, rotation, position, target_rotation)
+    phase = Phase("adjust", segment, True, payload_mass, position_tolerance, orientation_tolerance, 2.0 * duration)
+    return EndEffectorPlan([phase])

@@ -1,0 +1,196 @@
+"""The robot's kinematics and mass distribution for planning, on Pinocchio.
+
+Wraps the model of `curtainbot_model` (the URDF generated from config/robot.yaml, with a
+free-flyer base and the panel on ee_link): the arm's forward kinematics and a damped
+least-squares inverse kinematics of the six arm joints with the trunk fixed (the arm's
+workspace check), the legs' joint angles from the closed-form leg IK (the legs' reach
+check), and the whole-body centre of mass with the panel (the stability check).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from curtainbot_model.config import RobotConfig
+from curtainbot_model.leg_kinematics import LegKinematics
+from curtainbot_model.model_report import build_model_with_payload
+from curtainbot_planner.planner_config import ArmConfig
+from curtainbot_planner.rotations import quaternion_from_rotation
+
+MAX_IK_STEP = 0.25  # [rad] largest joint change of one IK iteration
+
+
+@dataclass(frozen=True)
+class ArmIkResult:
+    joint_positions: np.ndarray  # [rad] arm_1..manip_3
+    position_error: float  # [m] remaining ee_link position error
+    orientation_error: float  # [rad] remaining ee_link orientation error
+    converged: bool  # both errors within the configured tolerances
+    limit_margin: float  # [rad] smallest distance of a joint to its limits
+
+
+class WholeBodyModel:
+    """Kinematics and centre of mass of the whole robot, for one planning thread."""
+
+    def __init__(self, robot: RobotConfig, arm: ArmConfig) -> None:
+        self.robot = robot
+        self.arm_config = arm
+        self.legs = [LegKinematics(spec) for spec in robot.legs]
+        self._models: dict[float, tuple[pin.Model, pin.Data]] = {}
+        self.model, self.data = self._model(0.0)
+        self.arm_joint_names = tuple(n for n in robot.joint_names if not n.startswith("leg"))
+        joints = [self.model.joints[self.model.getJointId(n)] for n in self.arm_joint_names]
+        self.arm_index_q = np.array([j.idx_q for j in joints])
+        self.arm_index_v = np.array([j.idx_v for j in joints])
+        self.leg_index_q = np.array(
+            [[self.model.joints[self.model.getJointId(n)].idx_q for n in spec.joint_names] for spec in robot.legs]
+        )
+        self.arm_lower = np.array([robot.joint(n).lower for n in self.arm_joint_names])
+        self.arm_upper = np.array([robot.joint(n).upper for n in self.arm_joint_names])
+        self.ee_frame = self.model.getFrameId("ee_link")
+        self._q = pin.neutral(self.model)
+        self.carry_joint_positions = np.clip(np.asarray(arm.carry_joint_positions), self.arm_lower, self.arm_upper)
+        self._seeds, self._seed_keys = self._build_seed_table()
+
+    def _build_seed_table(self, points: int = 7) -> tuple[np.ndarray, np.ndarray]:
+        """Arm configurations over a grid of the four pitch joints (slew and roll at zero),
+        keyed by ee_link's (radial distance, height, pitch) in the slew plane: IK seeds."""
+        grids = [np.linspace(lo, hi, points) for lo, hi in zip(self.arm_lower[1:5], self.arm_upper[1:5])]
+        mesh = np.array(np.meshgrid(*grids, indexing="ij")).reshape(4, -1).T
+        seeds = np.zeros((len(mesh), 6))
+        seeds[:, 1:5] = mesh
+        keys = []
+        for q in seeds:
+            p, r = self.ee_pose_in_base(q)
+            keys.append([p[0], p[2], math.atan2(r[2, 0], math.hypot(r[0, 0], r[1, 0]))])
+        return seeds, np.array(keys)
+
+    def seed_for(self, target_p_in_base: np.ndarray, target_r_in_base: np.ndarray) -> np.ndarray:
+        """The seed configuration nearest the target (slew turned towards it, roll matched)."""
+        x_axis = target_r_in_base[:, 0]
+        pitch = math.atan2(x_axis[2], math.hypot(x_axis[0], x_axis[1]))
+        slew = math.atan2(target_p_in_base[1], target_p_in_base[0])
+        radial = math.hypot(target_p_in_base[0], target_p_in_base[1])
+        key = np.array([radial, target_p_in_base[2], pitch])
+        index = int(np.argmin(np.sum(((self._seed_keys - key) * np.array([1.0, 1.0, 0.5])) ** 2, axis=1)))
+        seed = self._seeds[index].copy()
+        seed[0] = np.clip(slew, self.arm_lower[0], self.arm_upper[0])
+        return seed
+
+    def _model(self, payload_mass: float) -> tuple[pin.Model, pin.Data]:
+        key = round(float(payload_mass), 6)
+        if key not in self._models:
+            model = build_model_with_payload(self.robot, key)
+            self._models[key] = (model, model.createData())
+        return self._models[key]
+
+    # Arm -------------------------------------------------------------------------------
+    def ee_pose_in_base(self, arm_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ee_link position [m] and rotation in base_link."""
+        q = self._q
+        q[:7] = (0, 0, 0, 0, 0, 0, 1)
+        q[self.arm_index_q] = arm_q
+        pin.framesForwardKinematics(self.model, self.data, q)
+        placement = self.data.oMf[self.ee_frame]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def ee_pose_in_world(
+        self, trunk_position: np.ndarray, trunk_rotation: np.ndarray, arm_q: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        p, r = self.ee_pose_in_base(arm_q)
+        return trunk_position + trunk_rotation @ p, trunk_rotation @ r
+
+    def solve_arm_ik(
+        self,
+        trunk_position: np.ndarray,
+        trunk_rotation: np.ndarray,
+        target_position: np.ndarray,
+        target_rotation: np.ndarray,
+        initial: np.ndarray | None = None,
+        iterations: int | None = None,
+    ) -> ArmIkResult:
+        """Arm joint angles putting ee_link at the target pose in odom, the trunk held fixed.
+
+        Damped least squares on the 6 arm joints, projected onto the joint limits after each
+        step. The arm has no wrist yaw: ee_link's x axis always lies in the plane of arm_1's
+        slew, so some poses are reachable only approximately; `converged` says whether the
+        remaining errors are within the configured tolerances.
+        """
+        target_p = trunk_rotation.T @ (np.asarray(target_position) - trunk_position)
+        target_r = trunk_rotation.T @ np.asarray(target_rotation)
+        if initial is not None:
+            result = self._solve_arm_ik(target_p, target_r, np.array(initial, dtype=float), iterations)
+            if result.converged:
+                return result
+        return self._solve_arm_ik(target_p, target_r, self.seed_for(target_p, target_r), iterations)
+
+    def _solve_arm_ik(
+        self, target_p: np.ndarray, target_r: np.ndarray, q_arm: np.ndarray, iterations: int | None
+    ) -> ArmIkResult:
+        cfg = self.arm_config
+        q = self._q
+        q[:7] = (0, 0, 0, 0, 0, 0, 1)
+        damping = cfg.ik_damping**2 * np.eye(6)
+        position_error = orientation_error = np.inf
+        for _ in range(iterations or cfg.ik_iterations):
+            q[self.arm_index_q] = q_arm
+            pin.forwardKinematics(self.model, self.data, q)
+            placement = pin.updateFramePlacement(self.model, self.data, self.ee_frame)
+            error_p = target_p - placement.translation
+            error_r = placement.rotation @ pin.log3(placement.rotation.T @ target_r)
+            position_error, orientation_error = float(np.linalg.norm(error_p)), float(np.linalg.norm(error_r))
+            if position_error < 0.1 * cfg.ik_position_tolerance and orientation_error < 0.1 * cfg.ik_orientation_tolerance:
+                break
+            jacobian = pin.computeFrameJacobian(self.model, self.data, q, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+            j = jacobian[:, self.arm_index_v]
+            error = np.concatenate([error_p, error_r])
+            # Levenberg-Marquardt damping grows with the error; steps are capped (MAX_IK_STEP).
+            step = j.T @ np.linalg.solve(j @ j.T + damping + 0.05 * float(error @ error) * np.eye(6), error)
+            largest = float(np.max(np.abs(step)))
+            if largest > MAX_IK_STEP:
+                step *= MAX_IK_STEP / largest
+            q_arm = np.clip(q_arm + step, self.arm_lower, self.arm_upper)
+        else:
+            q[self.arm_index_q] = q_arm
+            p, r = self.ee_pose_in_base(q_arm)
+            position_error = float(np.linalg.norm(target_p - p))
+            orientation_error = float(np.linalg.norm(pin.log3(r.T @ target_r)))
+        margin = float(np.min(np.minimum(q_arm - self.arm_lower, self.arm_upper - q_arm)))
+        converged = position_error <= cfg.ik_position_tolerance and orientation_error <= cfg.ik_orientation_tolerance
+        return ArmIkResult(q_arm, position_error, orientation_error, converged, margin)
+
+    # Legs ------------------------------------------------------------------------------
+    def leg_joint_positions(
+        self, trunk_position: np.ndarray, trunk_rotation: np.ndarray, feet_in_world: np.ndarray
+    ) -> np.ndarray:
+        """(6, 3) joint angles [rad] of the legs for foot-frame positions in odom; raises the
+        model's UnreachableError / JointLimitError / SingularConfigurationError."""
+        feet_in_base = (np.asarray(feet_in_world) - trunk_position) @ trunk_rotation
+        return np.array([leg.inverse_in_base(p) for leg, p in zip(self.legs, feet_in_base)])
+
+    # Whole body ------------------------------------------------------------------------
+    def configuration(
+        self, trunk_position: np.ndarray, trunk_rotation: np.ndarray, leg_q: np.ndarray, arm_q: np.ndarray
+    ) -> np.ndarray:
+        q = pin.neutral(self.model)
+        q[:3] = trunk_position
+        q[3:7] = quaternion_from_rotation(trunk_rotation)
+        q[self.leg_index_q.ravel()] = np.asarray(leg_q).ravel()
+        q[self.arm_index_q] = arm_q
+        return q
+
+    def center_of_mass(
+        self,
+        trunk_position: np.ndarray,
+        trunk_rotation: np.ndarray,
+        leg_q: np.ndarray,
+        arm_q: np.ndarray,
+        payload_mass: float,
+    ) -> np.ndarray:
+        """Whole-body centre of mass [m] in odom, the panel of `payload_mass` [kg] on ee_link."""
+        model, data = self._model(payload_mass)
+        return np.array(pin.centerOfMass(model, data, self.configuration(trunk_position, trunk_rotation, leg_q, arm_q)))
