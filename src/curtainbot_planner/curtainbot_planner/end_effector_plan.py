@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from curtainbot_planner.rotations import cross
+from curtainbot_planner.rotations import cross, euler_rates_to_angular, rotation_from_rpy
 
-from curtainbot_planner.quintic import Quintic
+from curtainbot_planner.quintic import PiecewiseQuintic, Quintic
 from curtainbot_planner.trunk_planner import TrunkState
 
 
@@ -80,12 +80,54 @@ class PoseSegment:
         return p, pin.exp3(phi) @ self.start_rotation, v, omega, a, alpha
 
 
+class ArmMotionSegment:
+    """A transfer in the arm's joint space: ee_link follows the forward kinematics of a
+    rest-to-rest joint quintic q0 -> q1 on a virtual base that moves rest-to-rest from the
+    trunk's planned pose at the segment's start to the one at its end (posture included).
+
+    Straight Cartesian lines between two panel orientations can leave the arm's workspace
+    (turning the panel from vertical to face-up needs the arm to unfold); this path is the
+    arm's own. It is still a plan in odom, independent of the trunk's actual motion, and at
+    rest at both ends, so it joins the Cartesian phases without a step.
+    """
+
+    def __init__(self, model, base: PiecewiseQuintic, posture: PiecewiseQuintic, q0, q1, t0: float, duration: float):
+        self.model = model
+        self.base = base  # (x, y, yaw), rest to rest
+        self.posture = posture  # (z, roll, pitch)
+        self.joints = Quintic.rest_to_rest(t0, duration, np.asarray(q0, dtype=float), np.asarray(q1, dtype=float))
+
+    @property
+    def t0(self) -> float:
+        return self.joints.t0
+
+    @property
+    def t1(self) -> float:
+        return self.joints.t1
+
+    def joint_hint(self, t: float) -> np.ndarray:
+        """The arm joints [rad] of this path at t (exact when the trunk is on the virtual base)."""
+        return self.joints.evaluate(t)[0]
+
+    def evaluate(self, t: float):
+        (x, y, yaw), (vx, vy, wz), (ax, ay, az_yaw) = self.base.evaluate(t)
+        (z, roll, pitch), (vz, droll, dpitch), (az, ddroll, ddpitch) = self.posture.evaluate(t)
+        rpy = np.array([roll, pitch, yaw])
+        omega, alpha = euler_rates_to_angular(rpy, np.array([droll, dpitch, wz]), np.array([ddroll, ddpitch, az_yaw]))
+        q, qd, qdd = self.joints.evaluate(t)
+        p, r, v, w, a, dw = self.model.ee_motion_in_world(
+            np.array([x, y, z]), rotation_from_rpy(roll, pitch, yaw), np.array([vx, vy, vz]), omega,
+            np.array([ax, ay, az]), alpha, q, qd, qdd,
+        )
+        return p, r, v, w, a, dw
+
+
 @dataclass(frozen=True)
 class Phase:
     """One phase of an end-effector plan: its segment, suction, payload and acceptance."""
 
     name: str
-    segment: PoseSegment
+    segment: PoseSegment | ArmMotionSegment
     suction_on: bool
     payload_mass: float  # [kg]
     position_tolerance: float  # [m] at the phase's end

@@ -14,6 +14,7 @@ carry the trunk.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.exceptions import ModelError
-from curtainbot_planner.end_effector_plan import CarriedEndEffector, EndEffectorPlan, Phase, PoseSegment
+from curtainbot_planner.end_effector_plan import ArmMotionSegment, CarriedEndEffector, EndEffectorPlan, Phase, PoseSegment
 from curtainbot_planner.exceptions import InfeasibleGoalError, UnreachableGoalError
 from curtainbot_planner.footholds import foothold_radius_max, footholds_in_world, nominal_footholds_in_heading_frame
 from curtainbot_planner.gait import Gait
@@ -46,7 +47,8 @@ from curtainbot_planner.turning import plan_turn_in_place
 from curtainbot_planner.whole_body_model import WholeBodyModel
 
 MAX_PANEL_MASS_SLACK = 1e-9
-PREFERRED_ARM_MARGIN = 0.05  # [rad] the first posture (nearest standing) with this arm margin wins
+PREFERRED_ARM_MARGIN = 0.05
+TRANSFER_PHASES = ("approach",)  # phases planned in the arm's joint space  # [rad] the first posture (nearest standing) with this arm margin wins
 
 
 @dataclass(frozen=True)
@@ -274,22 +276,53 @@ class MotionPlanner:
             planar = plan_trunk_velocity(start.trunk, start.t, velocity, cruise, trunk_cfg.ramp_time).planar
         else:
             planar = plan_trunk_stop(start.trunk, start.t, 1e-3).planar
-        trunk = TrunkTrajectory(planar, self._posture_trajectory(start, ee_plan, planar))
+        postures = self.choose_trunk_postures(planar, ee_plan, start)
+        posture = self._posture_trajectory(start, ee_plan, [p for _, p, _ in postures])
+        ee_plan = self._transfer_in_joint_space(ee_plan, planar, posture, postures, start)
+        trunk = TrunkTrajectory(planar, posture)
         plan = WholeBodyPlan(kind, self._locomotion(trunk, start), ee_plan)
         return self._finish(plan, start, keep_samples)
 
-    def _posture_trajectory(self, start: PlanStart, ee_plan: EndEffectorPlan, planar) -> PiecewiseQuintic:
+    def _posture_trajectory(self, start: PlanStart, ee_plan: EndEffectorPlan, postures: list) -> PiecewiseQuintic:
         """Rest-to-rest posture changes phase by phase, in step with the end-effector's."""
         rates = start.trunk.posture_rates
         segments = []
         previous = (rates[0], rates[1], rates[2])
         zero = np.zeros(3)
-        for phase, (_, posture) in zip(ee_plan.phases, self.choose_trunk_postures(planar, ee_plan, start)):
+        for phase, posture in zip(ee_plan.phases, postures):
             segments.append(Quintic.from_boundary(phase.t0, phase.t1 - phase.t0, *previous, posture, zero, zero))
             previous = (posture, zero, zero)
         return PiecewiseQuintic(segments)
 
-    def choose_trunk_postures(self, planar, ee_plan: EndEffectorPlan, start: PlanStart) -> list[tuple[float, np.ndarray]]:
+    def _transfer_in_joint_space(self, ee_plan, planar, posture, postures, start: PlanStart) -> EndEffectorPlan:
+        """Replace each transfer phase (TRANSFER_PHASES) by the arm's joint-space path between
+        the IK solutions at its ends; the next phase starts where the transfer really ends."""
+        phases = list(ee_plan.phases)
+        arm_q = [start.arm_joint_positions] + [q for _, _, q in postures]
+        for index, phase in enumerate(phases):
+            if phase.name not in TRANSFER_PHASES:
+                continue
+            (p0, _, _), (p1, _, _) = planar.evaluate(phase.t0), planar.evaluate(phase.t1)
+            base = PiecewiseQuintic([Quintic.rest_to_rest(phase.t0, phase.t1 - phase.t0, p0, p1)])
+            segment = ArmMotionSegment(self.model, base, posture, arm_q[index], arm_q[index + 1], phase.t0, phase.t1 - phase.t0)
+            phases[index] = dataclasses.replace(phase, segment=segment)
+            if index > 0:  # the phase before ends exactly where the transfer starts
+                before = phases[index - 1]
+                p_start, r_start, *_ = before.segment.evaluate(before.t0)
+                p_end, r_end, *_ = segment.evaluate(segment.t0)
+                phases[index - 1] = dataclasses.replace(
+                    before, segment=PoseSegment.rest_to_rest(before.t0, before.t1 - before.t0, p_start, r_start, p_end, r_end)
+                )
+            if index + 1 < len(phases):
+                following = phases[index + 1]
+                p_start, r_start = phases[index].end_pose()
+                p_end, r_end = following.end_pose()
+                phases[index + 1] = dataclasses.replace(
+                    following, segment=PoseSegment.rest_to_rest(following.t0, following.t1 - following.t0, p_start, r_start, p_end, r_end)
+                )
+        return EndEffectorPlan(phases)
+
+    def choose_trunk_postures(self, planar, ee_plan: EndEffectorPlan, start: PlanStart) -> list[tuple[float, np.ndarray, np.ndarray]]:
         """Trunk (height [m], roll, pitch [rad]) at the end of each phase, so that the arm
         reaches that phase's end pose with the trunk where the walk puts it then.
 
@@ -327,7 +360,7 @@ class MotionPlanner:
                     f"[{cfg.min_height:.2f}, {cfg.max_height:.2f}] m and pitch within +-{cfg.max_pitch:.2f} rad "
                     f"(best remaining error {miss[0] * 1000:.0f} mm, {math.degrees(miss[1]):.1f} deg)"
                 )
-            chosen.append((phase.t1, best))
+            chosen.append((phase.t1, best, best_q))
             current, q = best, best_q
         return chosen
 
@@ -336,10 +369,11 @@ class MotionPlanner:
         height, roll, pitch = posture
         trunk_p, trunk_r = np.array([x, y, height]), rotation_from_rpy(roll, pitch, yaw)
         feet = footholds_in_world(self.nominal, np.array([x, y]), yaw, self.config.trunk.ground_height)
-        half_stride = self.config.gait.stride / 2.0
-        try:  # the feet sweep +-stride/2 about their nominal footholds while walking
-            for shift in ((0.0, 0.0), (half_stride, 0.0), (-half_stride, 0.0), (0.0, half_stride), (0.0, -half_stride)):
-                self.model.leg_joint_positions(trunk_p, trunk_r, feet + np.array([*shift, 0.0]))
+        stride = self.config.gait.stride
+        try:  # the feet sweep about their nominal footholds while walking (with room to spare)
+            lift = self.config.gait.step_height
+            for shift in ((0, 0, 0), (stride, 0, 0), (-stride, 0, 0), (0, stride, 0), (0, -stride, 0), (0, 0, lift)):
+                self.model.leg_joint_positions(trunk_p, trunk_r, feet + np.array(shift, dtype=float))
         except ModelError:
             return None
         return self.model.solve_arm_ik(trunk_p, trunk_r, position, rotation, q)

@@ -39,6 +39,7 @@ def check_sample(
     margin: float,
     arm_initial: np.ndarray | None,
     holds_in_world: bool,
+    hint: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray, float, float, float]:
     """Stability margin [m], arm joints [rad] and arm IK errors of one sample; raises on a violation."""
     t = sample.t
@@ -52,6 +53,8 @@ def check_sample(
         raise UnreachableGoalError(f"foot out of reach: {error}", t) from error
     ee = sample.end_effector
     if holds_in_world:
+        if hint is not None:  # a joint-space transfer: its own joints are the best start
+            arm_initial = hint
         result = model.solve_arm_ik(trunk_p, trunk_r, ee.position, ee.rotation, arm_initial)
         if not result.converged:
             raise UnreachableGoalError(
@@ -90,8 +93,12 @@ def validate_plan(
     arm_q = arm_initial
     for t in sample_times(plan.t0, plan.t_end, rate):
         sample = plan.sample(float(t))
+        hint = None
+        if plan.holds_end_effector_in_world:
+            segment = plan.end_effector.phase_at(float(t)).segment
+            hint = segment.joint_hint(float(t)) if hasattr(segment, "joint_hint") else None
         value, arm_q, position_error, orientation_error, limit_margin = check_sample(
-            sample, model, margin, arm_q, plan.holds_end_effector_in_world
+            sample, model, margin, arm_q, plan.holds_end_effector_in_world, hint
         )
         report.samples += 1
         report.min_stability_margin = min(report.min_stability_margin, value)

@@ -194,3 +194,39 @@ class WholeBodyModel:
         """Whole-body centre of mass [m] in odom, the panel of `payload_mass` [kg] on ee_link."""
         model, data = self._model(payload_mass)
         return np.array(pin.centerOfMass(model, data, self.configuration(trunk_position, trunk_rotation, leg_q, arm_q)))
+
+    def ee_motion_in_world(
+        self,
+        trunk_position: np.ndarray,
+        trunk_rotation: np.ndarray,
+        trunk_velocity: np.ndarray,
+        trunk_angular_velocity: np.ndarray,
+        trunk_acceleration: np.ndarray,
+        trunk_angular_acceleration: np.ndarray,
+        arm_q: np.ndarray,
+        arm_v: np.ndarray,
+        arm_a: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """ee_link pose, twist and classical acceleration in odom for a moving trunk (all in
+        odom) and arm joint positions, velocities and accelerations (Pinocchio kinematics)."""
+        q = self.configuration(trunk_position, trunk_rotation, np.zeros((6, 3)), arm_q)
+        v = np.zeros(self.model.nv)
+        a = np.zeros(self.model.nv)
+        v_local, w_local = trunk_rotation.T @ trunk_velocity, trunk_rotation.T @ trunk_angular_velocity
+        v[:3], v[3:6] = v_local, w_local
+        # the free-flyer's acceleration is the derivative of its body-frame twist
+        a[:3] = trunk_rotation.T @ trunk_acceleration - np.cross(w_local, v_local)
+        a[3:6] = trunk_rotation.T @ trunk_angular_acceleration
+        v[self.arm_index_v], a[self.arm_index_v] = arm_v, arm_a
+        pin.forwardKinematics(self.model, self.data, q, v, a)
+        placement = pin.updateFramePlacement(self.model, self.data, self.ee_frame)
+        twist = pin.getFrameVelocity(self.model, self.data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+        accel = pin.getFrameClassicalAcceleration(self.model, self.data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+        return (
+            placement.translation.copy(),
+            placement.rotation.copy(),
+            twist.linear.copy(),
+            twist.angular.copy(),
+            accel.linear.copy(),
+            accel.angular.copy(),
+        )
