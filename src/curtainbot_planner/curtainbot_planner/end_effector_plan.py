@@ -16,9 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from curtainbot_planner.rotations import cross, euler_rates_to_angular, rotation_from_rpy
-
 from curtainbot_planner.quintic import PiecewiseQuintic, Quintic
+from curtainbot_planner.rotations import cross, euler_rates_to_angular, rotation_from_rpy
 from curtainbot_planner.trunk_planner import TrunkState
 
 
@@ -116,8 +115,15 @@ class ArmMotionSegment:
         omega, alpha = euler_rates_to_angular(rpy, np.array([droll, dpitch, wz]), np.array([ddroll, ddpitch, az_yaw]))
         q, qd, qdd = self.joints.evaluate(t)
         p, r, v, w, a, dw = self.model.ee_motion_in_world(
-            np.array([x, y, z]), rotation_from_rpy(roll, pitch, yaw), np.array([vx, vy, vz]), omega,
-            np.array([ax, ay, az]), alpha, q, qd, qdd,
+            np.array([x, y, z]),
+            rotation_from_rpy(roll, pitch, yaw),
+            np.array([vx, vy, vz]),
+            omega,
+            np.array([ax, ay, az]),
+            alpha,
+            q,
+            qd,
+            qdd,
         )
         return p, r, v, w, a, dw
 

@@ -88,7 +88,7 @@ def stance_count_minimum(offsets: np.ndarray, duty_factor: float) -> int:
     """Fewest feet in stance over a cycle (swing intervals are half-open [lift, touch))."""
     swing = 1.0 - duty_factor
     events = sorted({float(o % 1.0) for o in offsets} | {float((o + swing) % 1.0) for o in offsets})
-    probes = [(a + b) / 2.0 for a, b in zip(events, events[1:] + [events[0] + 1.0])] + events
+    probes = [(a + b) / 2.0 for a, b in zip(events, [*events[1:], events[0] + 1.0])] + events
     worst = LEG_COUNT
     for probe in probes:
         swinging = sum(1 for o in offsets if (probe - o) % 1.0 < swing - 1e-12)

@@ -48,7 +48,8 @@ def check_task_target(task: TaskType, target_rotation: np.ndarray) -> None:
         tilt = abs(math.asin(max(-1.0, min(1.0, float(x_axis[2])))))
         if tilt > ORIENTATION_SLACK:
             raise InfeasibleGoalError(
-                f"wall target: ee_link x must be horizontal (pointing at the facade), it is tilted {math.degrees(tilt):.1f} deg"
+                f"wall target: ee_link x must be horizontal (pointing at the facade), it is tilted "
+                f"{math.degrees(tilt):.1f} deg"
             )
         return
     wanted = np.array([0.0, 0.0, 1.0 if task is TaskType.CEILING else -1.0])

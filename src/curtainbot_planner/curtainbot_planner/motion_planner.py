@@ -22,7 +22,13 @@ import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.exceptions import ModelError
-from curtainbot_planner.end_effector_plan import ArmMotionSegment, CarriedEndEffector, EndEffectorPlan, Phase, PoseSegment
+from curtainbot_planner.end_effector_plan import (
+    ArmMotionSegment,
+    CarriedEndEffector,
+    EndEffectorPlan,
+    Phase,
+    PoseSegment,
+)
 from curtainbot_planner.exceptions import InfeasibleGoalError, UnreachableGoalError
 from curtainbot_planner.footholds import foothold_radius_max, footholds_in_world, nominal_footholds_in_heading_frame
 from curtainbot_planner.gait import Gait
@@ -30,14 +36,13 @@ from curtainbot_planner.installation_task import TaskType, build_installation_ph
 from curtainbot_planner.locomotion_plan import build_locomotion_plan
 from curtainbot_planner.plan_validation import PlanReport, validate_plan
 from curtainbot_planner.planner_config import PlannerConfig
-from curtainbot_planner.rotations import rotation_from_rpy
 from curtainbot_planner.quintic import PiecewiseQuintic, Quintic
+from curtainbot_planner.rotations import rotation_from_rpy
 from curtainbot_planner.swing_trajectory import SwingTrajectory
 from curtainbot_planner.target_sampling import PlanSample, WholeBodyPlan
 from curtainbot_planner.trunk_planner import (
     TrunkState,
     TrunkTrajectory,
-    plan_posture,
     plan_trunk_stop,
     plan_trunk_to_pose,
     plan_trunk_velocity,
@@ -48,7 +53,9 @@ from curtainbot_planner.whole_body_model import WholeBodyModel
 
 MAX_PANEL_MASS_SLACK = 1e-9
 PREFERRED_ARM_MARGIN = 0.05
-TRANSFER_PHASES = ("approach",)  # phases planned in the arm's joint space  # [rad] the first posture (nearest standing) with this arm margin wins
+TRANSFER_PHASES = (
+    "approach",
+)  # phases planned in the arm's joint space  # [rad] the first posture (nearest standing) with this arm margin wins
 
 
 @dataclass(frozen=True)
@@ -218,9 +225,7 @@ class MotionPlanner:
         """Pick, lift, approach, align, dock, release, retract, the ee plan held in odom while
         the trunk follows `walk_velocity` (vx, vy, wz) [m/s, rad/s] (None: stands)."""
         if not 0.0 <= panel_mass <= self.robot.payload_max_mass + MAX_PANEL_MASS_SLACK:
-            raise InfeasibleGoalError(
-                f"panel mass {panel_mass} kg is outside [0, {self.robot.payload_max_mass}] kg"
-            )
+            raise InfeasibleGoalError(f"panel mass {panel_mass} kg is outside [0, {self.robot.payload_max_mass}] kg")
         if not (np.all(np.isfinite(target_position)) and np.all(np.isfinite(target_rotation))):
             raise InfeasibleGoalError("panel target is not finite")
         ee0 = self._carried(start.arm_joint_positions).evaluate(start.t, start.trunk)
@@ -304,25 +309,33 @@ class MotionPlanner:
                 continue
             (p0, _, _), (p1, _, _) = planar.evaluate(phase.t0), planar.evaluate(phase.t1)
             base = PiecewiseQuintic([Quintic.rest_to_rest(phase.t0, phase.t1 - phase.t0, p0, p1)])
-            segment = ArmMotionSegment(self.model, base, posture, arm_q[index], arm_q[index + 1], phase.t0, phase.t1 - phase.t0)
+            segment = ArmMotionSegment(
+                self.model, base, posture, arm_q[index], arm_q[index + 1], phase.t0, phase.t1 - phase.t0
+            )
             phases[index] = dataclasses.replace(phase, segment=segment)
             if index > 0:  # the phase before ends exactly where the transfer starts
                 before = phases[index - 1]
                 p_start, r_start, *_ = before.segment.evaluate(before.t0)
                 p_end, r_end, *_ = segment.evaluate(segment.t0)
                 phases[index - 1] = dataclasses.replace(
-                    before, segment=PoseSegment.rest_to_rest(before.t0, before.t1 - before.t0, p_start, r_start, p_end, r_end)
+                    before,
+                    segment=PoseSegment.rest_to_rest(before.t0, before.t1 - before.t0, p_start, r_start, p_end, r_end),
                 )
             if index + 1 < len(phases):
                 following = phases[index + 1]
                 p_start, r_start = phases[index].end_pose()
                 p_end, r_end = following.end_pose()
                 phases[index + 1] = dataclasses.replace(
-                    following, segment=PoseSegment.rest_to_rest(following.t0, following.t1 - following.t0, p_start, r_start, p_end, r_end)
+                    following,
+                    segment=PoseSegment.rest_to_rest(
+                        following.t0, following.t1 - following.t0, p_start, r_start, p_end, r_end
+                    ),
                 )
         return EndEffectorPlan(phases)
 
-    def choose_trunk_postures(self, planar, ee_plan: EndEffectorPlan, start: PlanStart) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    def choose_trunk_postures(
+        self, planar, ee_plan: EndEffectorPlan, start: PlanStart
+    ) -> list[tuple[float, np.ndarray, np.ndarray]]:
         """Trunk (height [m], roll, pitch [rad]) at the end of each phase, so that the arm
         reaches that phase's end pose with the trunk where the walk puts it then.
 
@@ -342,7 +355,9 @@ class MotionPlanner:
         for phase in ee_plan.phases:
             position, rotation = phase.end_pose()
             (x, y, yaw), _, _ = planar.evaluate(phase.t1)
-            order = sorted([current, *candidates], key=lambda c: float(np.abs((c - current) / [cfg.max_height, 1.0, 1.0]).sum()))
+            order = sorted(
+                [current, *candidates], key=lambda c: float(np.abs((c - current) / [cfg.max_height, 1.0, 1.0]).sum())
+            )
             best, best_margin, best_q, miss = None, -math.inf, q, (math.inf, math.inf)
             for posture in order:
                 result = self._reach_with_posture(x, y, yaw, posture, position, rotation, q)

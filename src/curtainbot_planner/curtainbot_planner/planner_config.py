@@ -215,7 +215,7 @@ def default_planner_config_path() -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         return Path(get_package_share_directory("curtainbot_planner")) / "config" / "planner.yaml"
-    except Exception:  # noqa: BLE001 - not installed: the source tree's copy
+    except Exception:
         return Path(__file__).resolve().parents[3] / "config" / "planner.yaml"
 
 

@@ -35,15 +35,15 @@ class Quintic:
         if not duration > 0.0:
             raise ValueError(f"quintic duration must be positive, got {duration}")
         p0, v0, a0, p1, v1, a1 = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (p0, v0, a0, p1, v1, a1))
-        T = duration
+        dt = duration
         c0, c1, c2 = p0, v0, a0 / 2.0
-        h = p1 - p0 - v0 * T - a0 * T * T / 2.0
-        dv = v1 - v0 - a0 * T
+        h = p1 - p0 - v0 * dt - a0 * dt * dt / 2.0
+        dv = v1 - v0 - a0 * dt
         da = a1 - a0
-        c3 = (10.0 * h - 4.0 * dv * T + 0.5 * da * T * T) / T**3
-        c4 = (-15.0 * h + 7.0 * dv * T - da * T * T) / T**4
-        c5 = (6.0 * h - 3.0 * dv * T + 0.5 * da * T * T) / T**5
-        return Quintic(float(t0), float(T), np.vstack([c0, c1, c2, c3, c4, c5]))
+        c3 = (10.0 * h - 4.0 * dv * dt + 0.5 * da * dt * dt) / dt**3
+        c4 = (-15.0 * h + 7.0 * dv * dt - da * dt * dt) / dt**4
+        c5 = (6.0 * h - 3.0 * dv * dt + 0.5 * da * dt * dt) / dt**5
+        return Quintic(float(t0), float(dt), np.vstack([c0, c1, c2, c3, c4, c5]))
 
     @staticmethod
     def rest_to_rest(t0: float, duration: float, p0: np.ndarray, p1: np.ndarray) -> Quintic:

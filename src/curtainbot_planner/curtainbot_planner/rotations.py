@@ -56,7 +56,7 @@ def euler_rates_to_angular(rpy: np.ndarray, rpy_dot: np.ndarray, rpy_ddot: np.nd
     omega = E(pitch, yaw) rpy_dot with columns Rz Ry ex, Rz ey, ez; alpha = E rpy_ddot + dE/dt rpy_dot.
     """
     _, pitch, yaw = rpy
-    roll_d, pitch_d, yaw_d = rpy_dot
+    _roll_d, pitch_d, yaw_d = rpy_dot
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
     e = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
     de = np.array(

@@ -35,13 +35,15 @@ class SwingTrajectory:
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Foot position [m], velocity [m/s], acceleration [m/s^2] in odom at t (clamped)."""
         p, v, a = self._base.evaluate(t)  # type: ignore[attr-defined]
-        T = self.t_touch - self.t_lift
-        s = min(max((t - self.t_lift) / T, 0.0), 1.0)
+        duration = self.t_touch - self.t_lift
+        s = min(max((t - self.t_lift) / duration, 0.0), 1.0)
         # the straight part is at the mean height at mid-swing: add half the height difference
         apex = self.step_height + 0.5 * abs(float(self.touch_position[2] - self.lift_position[2]))
         bump = 64.0 * s**3 * (1.0 - s) ** 3
-        d_bump = 64.0 * (3.0 * s**2 * (1.0 - s) ** 3 - 3.0 * s**3 * (1.0 - s) ** 2) / T
-        dd_bump = 64.0 * (6.0 * s * (1.0 - s) ** 3 - 18.0 * s**2 * (1.0 - s) ** 2 + 6.0 * s**3 * (1.0 - s)) / T**2
+        d_bump = 64.0 * (3.0 * s**2 * (1.0 - s) ** 3 - 3.0 * s**3 * (1.0 - s) ** 2) / duration
+        dd_bump = (
+            64.0 * (6.0 * s * (1.0 - s) ** 3 - 18.0 * s**2 * (1.0 - s) ** 2 + 6.0 * s**3 * (1.0 - s)) / duration**2
+        )
         p, v, a = p.copy(), v.copy(), a.copy()
         p[2] += apex * bump
         v[2] += apex * d_bump

@@ -56,6 +56,9 @@ class WholeBodyPlan:
         trunk = self.locomotion.trunk.evaluate(t)
         return PlanSample(t, trunk, self.locomotion.feet(t), self.end_effector.evaluate(t, trunk))
 
+    def ended(self, t: float) -> bool:
+        return t >= self.t_end
+
     def progress(self, t: float) -> float:
         span = self.t_end - self.t0
         return 1.0 if span <= 0.0 else float(min(max((t - self.t0) / span, 0.0), 1.0))
@@ -63,5 +66,5 @@ class WholeBodyPlan:
 
 def sample_times(t0: float, t1: float, rate: float) -> np.ndarray:
     """Evenly spaced instants [s] at `rate` [Hz] from t0 up to the first at or after t1."""
-    count = int(math.ceil((t1 - t0) * rate - 1e-9)) + 1
+    count = math.ceil((t1 - t0) * rate - 1e-9) + 1
     return t0 + np.arange(count) / rate

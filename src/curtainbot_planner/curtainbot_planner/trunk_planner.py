@@ -122,9 +122,7 @@ def plan_rest_to_rest_profile(t0: float, speed_max: float, ramp_time: float) -> 
     up = _ramp(t0, ramp_time, zero, zero, zero, np.array([speed_max]))
     s_up = float(up.evaluate(up.t1)[0][0])
     cruise_time = (1.0 - 2.0 * s_up) / speed_max
-    cruise = Quintic.from_boundary(
-        up.t1, cruise_time, [s_up], [speed_max], zero, [1.0 - s_up], [speed_max], zero
-    )
+    cruise = Quintic.from_boundary(up.t1, cruise_time, [s_up], [speed_max], zero, [1.0 - s_up], [speed_max], zero)
     down = Quintic.from_boundary(cruise.t1, ramp_time, [1.0 - s_up], [speed_max], zero, [1.0], zero, zero)
     return PiecewiseQuintic([up, cruise, down])
 
@@ -170,7 +168,9 @@ def plan_trunk_to_pose(
 
 def plan_posture(start: TrunkState, t0: float, posture: np.ndarray | None, duration: float) -> PiecewiseQuintic:
     """From the start posture (z, roll, pitch) to `posture` at rest (or hold it)."""
-    if posture is None or np.allclose(posture, start.posture_rates[0], atol=1e-9) and not start.posture_rates[1:].any():
+    if posture is None or (
+        np.allclose(posture, start.posture_rates[0], atol=1e-9) and not start.posture_rates[1:].any()
+    ):
         return PiecewiseQuintic([hold_segment(t0, start.posture_rates)])
     zero = np.zeros(3)
     rates = start.posture_rates
@@ -195,7 +195,9 @@ def plan_trunk_velocity(
     zero = np.zeros(3)
     segments = [up]
     if cruise_time > 0.0:
-        cruise = Quintic.from_boundary(up.t1, cruise_time, p_up, velocity, zero, p_up + velocity * cruise_time, velocity, zero)
+        cruise = Quintic.from_boundary(
+            up.t1, cruise_time, p_up, velocity, zero, p_up + velocity * cruise_time, velocity, zero
+        )
         segments.append(cruise)
     last = segments[-1]
     p_last = last.evaluate(last.t1)[0]

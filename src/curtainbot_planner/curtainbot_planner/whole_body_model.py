@@ -143,7 +143,10 @@ class WholeBodyModel:
             error_p = target_p - placement.translation
             error_r = placement.rotation @ pin.log3(placement.rotation.T @ target_r)
             position_error, orientation_error = float(np.linalg.norm(error_p)), float(np.linalg.norm(error_r))
-            if position_error < 0.1 * cfg.ik_position_tolerance and orientation_error < 0.1 * cfg.ik_orientation_tolerance:
+            if (
+                position_error < 0.1 * cfg.ik_position_tolerance
+                and orientation_error < 0.1 * cfg.ik_orientation_tolerance
+            ):
                 break
             jacobian = pin.computeFrameJacobian(self.model, self.data, q, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
             j = jacobian[:, self.arm_index_v]

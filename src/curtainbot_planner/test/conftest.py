@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -78,7 +79,7 @@ def check_c2(samples: list[PlanSample]) -> None:
         position = _stack(states, "position")
         check_series(name, dt, np.diff(position, axis=0), _stack(states, "velocity"), _stack(states, "acceleration"))
         rotations = [s.rotation for s in states]
-        increments = np.array([pin.log3(r1 @ r0.T) for r0, r1 in zip(rotations[:-1], rotations[1:])])
+        increments = np.array([pin.log3(r1 @ r0.T) for r0, r1 in itertools.pairwise(rotations)])
         check_series(
             f"{name} orientation",
             dt,

@@ -15,7 +15,9 @@ def stance_counts(gait: Gait, samples: int = 2000) -> np.ndarray:
     return np.array([sum(gait.in_stance(leg, t) for leg in range(6)) for t in times])
 
 
-@pytest.mark.parametrize(("pattern", "duty", "most_swinging"), [("tripod", 0.5, 3), ("ripple", 2 / 3, 2), ("wave", 5 / 6, 1)])
+@pytest.mark.parametrize(
+    ("pattern", "duty", "most_swinging"), [("tripod", 0.5, 3), ("ripple", 2 / 3, 2), ("wave", 5 / 6, 1)]
+)
 def test_patterns_swing_as_many_legs_as_their_duty_factor_allows(pattern: str, duty: float, most_swinging: int) -> None:
     gait = Gait(GaitConfig(pattern=pattern, duty_factor=duty, cycle_time=3.0))
     counts = stance_counts(gait)

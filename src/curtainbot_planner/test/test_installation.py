@@ -31,24 +31,38 @@ def docking_errors(planner, motion, target_p, target_r):
     dock = next(p for p in plan.end_effector.phases if p.name == "dock")
     index = int(np.argmin(np.abs(np.array(report.times) - dock.t1)))
     sample = plan.sample(report.times[index])
-    ee_p, ee_r = planner.model.ee_pose_in_world(sample.trunk.position, sample.trunk.rotation, report.arm_joint_positions[index])
+    ee_p, ee_r = planner.model.ee_pose_in_world(
+        sample.trunk.position, sample.trunk.rotation, report.arm_joint_positions[index]
+    )
     walked = float(np.linalg.norm(sample.trunk.position[:2] - plan.sample(plan.t0).trunk.position[:2]))
     return float(np.linalg.norm(ee_p - target_p)), angle_between(ee_r, target_r), walked, dock
 
 
 @pytest.mark.parametrize(
     ("case", "walk"),
-    [(WALL, None), (WALL, [0.015, 0.0, 0.0]), (CEILING, None), (CEILING_WALKING, [0.01, 0.0, 0.0]), (FLOOR, None), (FLOOR, [0.01, 0.0, 0.0])],
+    [
+        (WALL, None),
+        (WALL, [0.015, 0.0, 0.0]),
+        (CEILING, None),
+        (CEILING_WALKING, [0.01, 0.0, 0.0]),
+        (FLOOR, None),
+        (FLOOR, [0.01, 0.0, 0.0]),
+    ],
     ids=["wall", "wall-walking", "ceiling", "ceiling-walking", "floor", "floor-walking"],
 )
 def test_each_task_docks_within_tolerance_in_odom(planner, case, walk, assert_c2, sample_plan) -> None:
     task, target_p, target_r = case
     start = planner.standing_start(0.0, 0.0, 0.0, 0.0)
-    motion = planner.plan_installation(start, task, target_p, target_r, 100.0, None if walk is None else np.array(walk), keep_samples=True)
+    motion = planner.plan_installation(
+        start, task, target_p, target_r, 100.0, None if walk is None else np.array(walk), keep_samples=True
+    )
     position_error, orientation_error, walked, dock = docking_errors(planner, motion, target_p, target_r)
-    print(f"{task.name.lower()} walk={walk}: docking error {position_error * 1000:.2f} mm, "
-          f"{math.degrees(orientation_error):.3f} deg, trunk walked {walked:.3f} m, "
-          f"min margin {motion.report.min_stability_margin:.3f} m, arm limit margin {motion.report.min_arm_limit_margin:.3f} rad")
+    print(
+        f"{task.name.lower()} walk={walk}: docking error {position_error * 1000:.2f} mm, "
+        f"{math.degrees(orientation_error):.3f} deg, trunk walked {walked:.3f} m, "
+        f"min margin {motion.report.min_stability_margin:.3f} m, "
+        f"arm limit margin {motion.report.min_arm_limit_margin:.3f} rad"
+    )
     assert position_error <= dock.position_tolerance
     assert orientation_error <= dock.orientation_tolerance
     if walk is not None:
@@ -66,8 +80,14 @@ def test_phases_switch_suction_and_payload_and_dock_slowly(planner) -> None:
         assert phases[name].suction_on and phases[name].payload_mass == 80.0
     for name in ("release", "retract"):
         assert not phases[name].suction_on and phases[name].payload_mass == 0.0
-    dock_speed = max(np.linalg.norm(phases["dock"].segment.evaluate(t)[2]) for t in np.linspace(phases["dock"].t0, phases["dock"].t1, 50))
-    approach_speed = max(np.linalg.norm(phases["approach"].segment.evaluate(t)[2]) for t in np.linspace(phases["approach"].t0, phases["approach"].t1, 50))
+    dock_speed = max(
+        np.linalg.norm(phases["dock"].segment.evaluate(t)[2])
+        for t in np.linspace(phases["dock"].t0, phases["dock"].t1, 50)
+    )
+    approach_speed = max(
+        np.linalg.norm(phases["approach"].segment.evaluate(t)[2])
+        for t in np.linspace(phases["approach"].t0, phases["approach"].t1, 50)
+    )
     assert dock_speed < 0.02 and dock_speed < approach_speed / 2.0
     # each phase boundary is at rest in odom, and each phase has its tolerance and timeout
     for phase in phases.values():
@@ -78,13 +98,17 @@ def test_phases_switch_suction_and_payload_and_dock_slowly(planner) -> None:
 def test_a_target_out_of_reach_is_refused_with_the_phase_and_the_error(planner) -> None:
     task, _, target_r = WALL
     with pytest.raises(UnreachableGoalError, match="outside the arm's workspace") as error:
-        planner.plan_installation(planner.standing_start(0.0, 0.0, 0.0, 0.0), task, np.array([4.0, 0.0, 1.6]), target_r, 100.0)
+        planner.plan_installation(
+            planner.standing_start(0.0, 0.0, 0.0, 0.0), task, np.array([4.0, 0.0, 1.6]), target_r, 100.0
+        )
     assert "phase" in error.value.reason and "mm" in error.value.reason
 
 
 def test_a_target_that_does_not_suit_the_task_is_refused(planner) -> None:
     with pytest.raises(InfeasibleGoalError, match="must point up"):
-        planner.plan_installation(planner.standing_start(0.0, 0.0, 0.0, 0.0), TaskType.CEILING, np.array([1.5, 0.0, 3.2]), np.eye(3), 100.0)
+        planner.plan_installation(
+            planner.standing_start(0.0, 0.0, 0.0, 0.0), TaskType.CEILING, np.array([1.5, 0.0, 3.2]), np.eye(3), 100.0
+        )
     with pytest.raises(InfeasibleGoalError, match="panel mass"):
         planner.plan_installation(planner.standing_start(0.0, 0.0, 0.0, 0.0), *WALL, 150.0)
 
@@ -106,7 +130,9 @@ def test_the_panel_angle_changes_by_ten_degrees_while_walking(planner, assert_c2
     np.testing.assert_allclose(end.end_effector.position, ee0.position, atol=1e-12)  # held in odom
     index = int(np.argmin(np.abs(np.array(report.times) - plan.end_effector.t1)))
     sample = plan.sample(report.times[index])
-    ee_p, ee_r = planner.model.ee_pose_in_world(sample.trunk.position, sample.trunk.rotation, report.arm_joint_positions[index])
+    ee_p, ee_r = planner.model.ee_pose_in_world(
+        sample.trunk.position, sample.trunk.rotation, report.arm_joint_positions[index]
+    )
     assert np.linalg.norm(ee_p - ee0.position) <= 1e-3
     assert np.linalg.norm(pin.log3(ee_r.T @ end.end_effector.rotation)) <= 2e-3
     assert np.linalg.norm(sample.trunk.position[:2] - start.trunk.position[:2]) >= 0.1

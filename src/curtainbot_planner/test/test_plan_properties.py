@@ -103,7 +103,9 @@ def test_replanning_a_velocity_command_midway_keeps_the_targets_continuous(plann
     start = planner.standing_start(0.0, 0.0, 0.0, 0.0)
     first = planner.plan_velocity(start, np.array([0.1, 0.0, 0.0])).plan
     t_switch = 3.37  # mid-swing of the first tripod
-    second = planner.plan_velocity(planner.start_from(first, t_switch, start.arm_joint_positions), np.array([0.0, 0.08, 0.05]))
+    second = planner.plan_velocity(
+        planner.start_from(first, t_switch, start.arm_joint_positions), np.array([0.0, 0.08, 0.05])
+    )
     assert any(not f.in_contact for f in first.sample(t_switch).feet)
     times = np.arange(0.0, second.plan.t_end, 0.01)
     samples = [(first if t < t_switch else second.plan).sample(float(t)) for t in times]

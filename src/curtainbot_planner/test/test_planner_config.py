@@ -22,7 +22,9 @@ def test_installed_parameter_file_equals_the_code_defaults() -> None:
 
 
 def test_partial_override_merges_over_the_defaults() -> None:
-    config = planner_config_from_dict({"gait": {"pattern": "wave", "duty_factor": 0.85}, "task": {"phases": {"dock": {"duration": 8.0}}}})
+    config = planner_config_from_dict(
+        {"gait": {"pattern": "wave", "duty_factor": 0.85}, "task": {"phases": {"dock": {"duration": 8.0}}}}
+    )
     assert config.gait.pattern == "wave" and config.gait.duty_factor == 0.85
     assert config.gait.cycle_time == PlannerConfig().gait.cycle_time
     assert config.task.phases["dock"].duration == 8.0

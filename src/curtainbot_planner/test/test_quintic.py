@@ -56,5 +56,7 @@ def test_the_c2_checker_catches_a_step(kind: str, c2_series_checker) -> None:
     series = {"position": p, "velocity": v, "acceleration": a}
     series[kind] = series[kind].copy()
     series[kind][100:, 1] += step
-    with pytest.raises(AssertionError, match="does not integrate|steps"):
-        c2_series_checker("stepped", 0.01, np.diff(series["position"], axis=0), series["velocity"], series["acceleration"])
+    with pytest.raises(AssertionError, match=r"does not integrate|steps"):
+        c2_series_checker(
+            "stepped", 0.01, np.diff(series["position"], axis=0), series["velocity"], series["acceleration"]
+        )

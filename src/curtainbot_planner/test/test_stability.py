@@ -36,7 +36,9 @@ def test_fewer_than_three_feet_give_no_support() -> None:
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2)), min_size=3, max_size=6), st.floats(-2, 2), st.floats(-2, 2))
+@given(
+    st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2)), min_size=3, max_size=6), st.floats(-2, 2), st.floats(-2, 2)
+)
 def test_margin_sign_matches_containment(points, x, y) -> None:
     points = np.array(points)
     hull = convex_hull(points)
@@ -63,5 +65,8 @@ def test_center_of_mass_includes_the_panel_as_a_point_mass_on_ee_link(planner) -
     q = model.configuration(trunk_p, trunk_r, leg_q, arm_q)
     data = model.model.createData()
     pin.forwardKinematics(model.model, data, q)
-    total = sum(model.model.inertias[j].mass * data.oMi[j].act(model.model.inertias[j].lever) for j in range(1, model.model.njoints))
+    total = sum(
+        model.model.inertias[j].mass * data.oMi[j].act(model.model.inertias[j].lever)
+        for j in range(1, model.model.njoints)
+    )
     np.testing.assert_allclose(bare, total / mass, atol=1e-9)

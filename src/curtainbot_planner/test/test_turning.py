@@ -24,8 +24,11 @@ def test_a_full_turn_ends_where_it_started_heading_within_one_degree(planner, as
     final = samples[-1].trunk
     drift = max(np.hypot(s.trunk.position[0] - x0, s.trunk.position[1] - y0) for s in samples)
     heading_error = final.yaw - (yaw0 + 2.0 * math.pi)
-    print(f"360 deg turn: {plan.t_end:.1f} s, drift {drift * 1000:.3f} mm, heading error {math.degrees(heading_error):.2e} deg, "
-          f"min margin {motion.report.min_stability_margin:.3f} m")
+    print(
+        f"360 deg turn: {plan.t_end:.1f} s, drift {drift * 1000:.3f} mm, "
+        f"heading error {math.degrees(heading_error):.2e} deg, "
+        f"min margin {motion.report.min_stability_margin:.3f} m"
+    )
     assert drift <= planner.config.turn.drift_tolerance
     assert abs(heading_error) <= math.radians(1.0)
     assert np.linalg.norm(final.position[:2] - [x0, y0]) <= 1e-9
@@ -48,7 +51,9 @@ def test_footholds_are_replanned_from_the_trunk_plan_at_every_step(planner) -> N
     for swing in swings:
         t_aim = min(swing.t_touch + gait.stance_duration / 2.0, trunk.t1)
         state = trunk.evaluate(t_aim)
-        expected = footholds_in_world(planner.nominal, state.position[:2], state.yaw, planner.config.trunk.ground_height)
+        expected = footholds_in_world(
+            planner.nominal, state.position[:2], state.yaw, planner.config.trunk.ground_height
+        )
         np.testing.assert_allclose(swing.touch_position, expected[swing.leg], atol=1e-12)
 
 

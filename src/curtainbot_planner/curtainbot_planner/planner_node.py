@@ -1,0 +1,503 @@
+"""The `planner` node: action servers, state inputs and the 100 Hz target stream.
+
+A thin shell around `MotionPlanner`. One plan runs at a time, on a local plan clock
+(node clock minus an offset); the timer samples it at `rate` and publishes trunk_target,
+end_effector_target and swing_foot_targets. Goals are planned and validated in the goal
+callback: an unreachable or unstable goal is rejected and the reason goes to the log and
+`diagnostics`. Cancel, stale state and phase timeouts replace the running plan by a
+smooth stop planned from its current state, so the targets never step. Without a fresh
+base_state the node holds: it starts nothing and keeps publishing the plan's rest state.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
+from curtainbot_msgs.msg import EndEffectorTarget, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_planner import conversions
+from curtainbot_planner.exceptions import PlannerError
+from curtainbot_planner.installation_task import TaskType
+from curtainbot_planner.motion_planner import MotionPlanner, PlannedMotion
+from curtainbot_planner.planner_config import (
+    PlannerConfig,
+    flatten_planner_config,
+    planner_config_from_dict,
+    unflatten_parameters,
+)
+from curtainbot_planner.rotations import angle_between, yaw_of
+from curtainbot_planner.target_sampling import WholeBodyPlan
+
+CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
+
+
+@dataclass
+class Stamped:
+    value: object
+    stamp: float  # [s] node clock
+
+
+@dataclass
+class ActiveGoal:
+    kind: str  # "turn", "walk", "install"
+    motion: PlannedMotion
+    request: object
+    abort_reason: str = ""
+    stopping: bool = False
+    next_phase: int = 0  # installation: the first phase not yet confirmed within tolerance
+    walking: bool = False
+
+
+class PlannerNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("planner", **kwargs)
+        defaults = flatten_planner_config(PlannerConfig())
+        for name, value in defaults.items():
+            self.declare_parameter(name, value)
+        self.config = self._config_from_parameters({})
+        self.robot = load_robot_config(default_config_path())
+        self.planner = MotionPlanner(self.robot, self.config)
+        self.leg_names = [leg.name for leg in self.robot.legs]
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._lock = threading.RLock()
+        self._plan: WholeBodyPlan | None = None
+        self._offset = 0.0  # [s] node time of plan time 0
+        self._goal: ActiveGoal | None = None
+        self._pending: ActiveGoal | None = None
+        self._reserved = False
+        self._base: Stamped | None = None
+        self._arm: Stamped | None = None
+        self._wbc: Stamped | None = None
+        self._last_command_time = -math.inf
+        self._last_event = "waiting for base_state"
+        self._level = DiagnosticStatus.WARN
+
+        self.trunk_publisher = self.create_publisher(TrunkTarget, "trunk_target", 10)
+        self.ee_publisher = self.create_publisher(EndEffectorTarget, "end_effector_target", 10)
+        self.feet_publisher = self.create_publisher(SwingFootTargets, "swing_foot_targets", 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        inputs = ReentrantCallbackGroup()
+        self.create_subscription(Odometry, "base_state", self.base_state_callback, 10, callback_group=inputs)
+        self.create_subscription(JointState, "joint_states", self.joint_states_callback, 10, callback_group=inputs)
+        self.create_subscription(WbcStatus, "wbc_status", self.wbc_status_callback, 10, callback_group=inputs)
+        self.create_subscription(
+            Twist, "cmd_vel", self.cmd_vel_callback, 10, callback_group=MutuallyExclusiveCallbackGroup()
+        )
+        self.create_timer(1.0 / self.config.rate, self.timer_callback, callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(1.0, self.diagnostics_callback, callback_group=MutuallyExclusiveCallbackGroup())
+        actions = ReentrantCallbackGroup()
+        for action_type, name in ((TurnInPlace, "turn_in_place"), (WalkTo, "walk_to"), (InstallPanel, "install_panel")):
+            ActionServer(
+                self,
+                action_type,
+                name,
+                execute_callback=self.execute_callback,
+                goal_callback=lambda request, n=name: self.goal_callback(n, request),
+                cancel_callback=self.cancel_callback,
+                callback_group=actions,
+            )
+
+    # Parameters ------------------------------------------------------------------------
+    def _config_from_parameters(self, changes: dict) -> PlannerConfig:
+        flat = {name: self.get_parameter(name).value for name in flatten_planner_config(PlannerConfig())}
+        flat.update(changes)
+        return planner_config_from_dict(unflatten_parameters({k: v for k, v in flat.items()}))
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        changes = {p.name: p.value for p in parameters if p.name != "use_sim_time"}
+        if not changes:
+            return SetParametersResult(successful=True)
+        if self._goal is not None or self._reserved:
+            return SetParametersResult(successful=False, reason="a goal is running; set parameters when idle")
+        try:
+            config = self._config_from_parameters(changes)
+        except (PlannerError, ValueError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self.config = config
+        self.planner = MotionPlanner(self.robot, config)
+        return SetParametersResult(successful=True)
+
+    # Time and state --------------------------------------------------------------------
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _fresh(self, stamped: Stamped | None) -> bool:
+        return stamped is not None and self.now() - stamped.stamp <= self.config.state_timeout
+
+    def base_state_callback(self, message: Odometry) -> None:
+        try:
+            position, rotation = conversions.base_pose_from_odometry(message)
+        except ValueError as error:
+            self._report(DiagnosticStatus.WARN, f"base_state rejected: {error}")
+            return
+        if message.header.frame_id and message.header.frame_id != conversions.WORLD_FRAME:
+            self._report(DiagnosticStatus.WARN, f"base_state rejected: frame {message.header.frame_id!r} is not odom")
+            return
+        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        self._base = Stamped((position, rotation), stamp)
+
+    def joint_states_callback(self, message: JointState) -> None:
+        names = self.planner.model.arm_joint_names
+        index = {n: i for i, n in enumerate(message.name)}
+        if not all(n in index for n in names):
+            return  # a partial joint_states message without the arm
+        values = np.array([message.position[index[n]] for n in names])
+        if not np.all(np.isfinite(values)):
+            self._report(DiagnosticStatus.WARN, "joint_states rejected: non-finite arm positions")
+            return
+        self._arm = Stamped(values, message.header.stamp.sec + message.header.stamp.nanosec * 1e-9)
+
+    def wbc_status_callback(self, message: WbcStatus) -> None:
+        self._wbc = Stamped(float(message.support_margin), self.now())
+
+    def _arm_joints(self) -> np.ndarray:
+        return self._arm.value if self._fresh(self._arm) else self.planner.model.carry_joint_positions
+
+    def _measured_ee(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if not (self._fresh(self._base) and self._fresh(self._arm)):
+            return None
+        position, rotation = self._base.value
+        return self.planner.model.ee_pose_in_world(position, rotation, self._arm.value)
+
+    def _report(self, level: bytes, event: str) -> None:
+        self._level, self._last_event = level, event
+        if level == DiagnosticStatus.OK:
+            self.get_logger().info(event)
+        else:
+            self.get_logger().warning(event)
+        self.diagnostics_callback()
+
+    # Target stream ---------------------------------------------------------------------
+    def _plan_time(self) -> float:
+        return self.now() - self._offset
+
+    def timer_callback(self) -> None:
+        clock_now = self.get_clock().now()
+        now = clock_now.nanoseconds * 1e-9
+        with self._lock:
+            if self._plan is None:
+                if not self._fresh(self._base):
+                    return  # nothing to hold yet: no targets without a state
+                position, rotation = self._base.value
+                start = self.planner.standing_start(0.0, position[0], position[1], yaw_of(rotation), self._arm_joints())
+                self._plan, self._offset = self.planner.plan_stand(start), now
+                self._report(DiagnosticStatus.OK, "holding the measured pose")
+            t = now - self._offset
+            moving = self._plan.kind not in ("stand", "stop") and not self._plan.ended(t)
+            if moving and not self._fresh(self._base):
+                self._stop(t, "base_state is stale: stopping smoothly and holding")
+            elif moving and self._goal is not None and self._goal.kind == "install" and not self._goal.stopping:
+                self._monitor_phases(self._goal, t)
+                t = now - self._offset
+            sample = self._plan.sample(t)
+        stamp = clock_now.to_msg()  # the sample's own time
+        self.trunk_publisher.publish(conversions.trunk_target_message(sample, stamp))
+        self.ee_publisher.publish(conversions.end_effector_target_message(sample, stamp))
+        self.feet_publisher.publish(conversions.swing_foot_targets_message(sample, stamp, self.leg_names))
+
+    def _stop(self, t: float, reason: str) -> None:
+        """Replace the running plan by a smooth stop from its state at plan time t."""
+        self._plan = self.planner.plan_stop(self._plan, t, self._arm_joints())
+        if self._goal is not None and not self._goal.stopping:
+            self._goal.stopping = True
+            self._goal.abort_reason = self._goal.abort_reason or reason
+        self._report(DiagnosticStatus.WARN, reason)
+
+    def diagnostics_callback(self) -> None:
+        with self._lock:
+            kind = "none" if self._plan is None else self._plan.kind
+            values = {
+                "plan": kind,
+                "goal": "none" if self._goal is None else self._goal.kind,
+                "base_state_fresh": self._fresh(self._base),
+                "joint_states_fresh": self._fresh(self._arm),
+                "rate_hz": self.config.rate,
+            }
+        message = DiagnosticArray()
+        message.header.stamp = self.get_clock().now().to_msg()
+        message.status = [conversions.diagnostic_status(self._level, self._last_event, values)]
+        self.diagnostics_publisher.publish(message)
+
+    # cmd_vel ---------------------------------------------------------------------------
+    def cmd_vel_callback(self, message: Twist) -> None:
+        try:
+            velocity = conversions.planar_velocity_from_twist(message)
+        except ValueError as error:
+            self._report(DiagnosticStatus.WARN, f"cmd_vel rejected: {error}")
+            return
+        with self._lock:
+            if self._goal is not None or self._reserved or self._plan is None:
+                self.get_logger().warning(
+                    "cmd_vel ignored: an action goal is running or no state yet", throttle_duration_sec=2.0
+                )
+                return
+            if not self._fresh(self._base):
+                self.get_logger().warning("cmd_vel ignored: base_state is stale", throttle_duration_sec=2.0)
+                return
+            if self.now() - self._last_command_time < CMD_VEL_REPLAN_PERIOD:
+                return
+            self._last_command_time = self.now()
+            t = self._plan_time()
+            start = self.planner.start_from(self._plan, t, self._arm_joints())
+            world = conversions.heading_frame_velocity_to_world(velocity, start.trunk.yaw)
+            try:
+                motion = self.planner.plan_velocity(start, world)
+            except PlannerError as error:
+                self._report(DiagnosticStatus.WARN, f"cmd_vel refused: {error}")
+                return
+            self._plan = motion.plan  # same plan clock: continuous with the running plan
+
+    # Actions ---------------------------------------------------------------------------
+    def goal_callback(self, action: str, request) -> GoalResponse:
+        with self._lock:
+            if self._goal is not None or self._reserved:
+                self._report(DiagnosticStatus.WARN, f"{action} goal rejected: another motion goal is running")
+                return GoalResponse.REJECT
+            if self._plan is None or not self._fresh(self._base):
+                self._report(DiagnosticStatus.WARN, f"{action} goal rejected: no fresh base_state")
+                return GoalResponse.REJECT
+            if self._plan.kind != "stand" and not self._plan.ended(self._plan_time()):
+                self._report(DiagnosticStatus.WARN, f"{action} goal rejected: the robot is moving (cmd_vel)")
+                return GoalResponse.REJECT
+            self._reserved = True
+            sample = self._plan.sample(self._plan_time())
+        try:
+            start = self.planner.standing_start(
+                0.0,
+                sample.trunk.position[0],
+                sample.trunk.position[1],
+                sample.trunk.yaw,
+                self._arm_joints(),
+                z=sample.trunk.position[2],
+            )
+            motion, kind = self._plan_goal(action, request, start)
+        except (PlannerError, ValueError) as error:
+            with self._lock:
+                self._reserved = False
+            self._report(DiagnosticStatus.WARN, f"{action} goal rejected: {error}")
+            return GoalResponse.REJECT
+        walking = kind == "install" and bool(request.walk_while_installing)
+        goal = ActiveGoal(kind, motion, request, walking=walking)
+        with self._lock:
+            self._pending = goal
+        self._report(
+            DiagnosticStatus.OK,
+            f"{action} goal accepted: {motion.plan.t_end:.1f} s plan, "
+            f"min stability margin {motion.report.min_stability_margin:.3f} m",
+        )
+        return GoalResponse.ACCEPT
+
+    def _plan_goal(self, action: str, request, start) -> tuple[PlannedMotion, str]:
+        if action == "turn_in_place":
+            return self.planner.plan_turn(start, float(request.angle)), "turn"
+        if action == "walk_to":
+            if request.goal.header.frame_id not in ("", conversions.WORLD_FRAME):
+                raise ValueError(f"goal frame {request.goal.header.frame_id!r} is not odom")
+            position, rotation = conversions.pose_from_message(request.goal.pose)
+            return self.planner.plan_walk_to(start, position[:2], yaw_of(rotation)), "walk"
+        if request.panel_target.header.frame_id not in ("", conversions.WORLD_FRAME):
+            raise ValueError(f"panel target frame {request.panel_target.header.frame_id!r} is not odom")
+        if request.task_type not in tuple(TaskType):
+            raise ValueError(
+                f"task_type {request.task_type} is not one of {[f'{t.value} ({t.name})' for t in TaskType]}"
+            )
+        if not self._fresh(self._arm):
+            raise ValueError("no fresh joint_states: the arm's pose is unknown")
+        position, rotation = conversions.pose_from_message(request.panel_target.pose)
+        walk = conversions.planar_velocity_from_twist(request.walk_velocity) if request.walk_while_installing else None
+        motion = self.planner.plan_installation(
+            start, TaskType(request.task_type), position, rotation, float(request.panel_mass), walk
+        )
+        return motion, "install"
+
+    def cancel_callback(self, goal_handle) -> CancelResponse:
+        return CancelResponse.ACCEPT
+
+    def execute_callback(self, goal_handle):
+        with self._lock:
+            goal, self._pending = self._pending, None
+            self._goal, self._reserved = goal, False
+            self._plan, self._offset = goal.motion.plan, self.now()
+        start_base = self._base.value[0].copy()
+        start_yaw = yaw_of(self._base.value[1])
+        measured_turn, last_yaw, drift = 0.0, start_yaw, 0.0
+        release_errors = (math.inf, math.inf)
+        period = 1.0 / self.config.feedback_rate
+        try:
+            while rclpy.ok(context=self.context):
+                time.sleep(period)
+                with self._lock:
+                    t = self._plan_time()
+                    if goal_handle.is_cancel_requested and not goal.stopping:
+                        self._stop(t, f"{goal.kind} goal cancelled: stopping smoothly")
+                        goal.abort_reason = "cancelled"
+                    plan = self._plan
+                    sample = plan.sample(t)
+                if self._fresh(self._base):
+                    position, rotation = self._base.value
+                    yaw = yaw_of(rotation)
+                    measured_turn += math.remainder(yaw - last_yaw, 2.0 * math.pi)
+                    last_yaw = yaw
+                    drift = max(drift, float(np.linalg.norm(position[:2] - start_base[:2])))
+                margin = self._wbc.value if self._fresh(self._wbc) else goal.motion.report.min_stability_margin
+                progress = plan.progress(t) if not goal.stopping else 1.0
+                if goal.kind == "install":
+                    errors = self._ee_errors(sample.end_effector.position, sample.end_effector.rotation)
+                    phase = sample.end_effector.phase
+                    if phase == "release" and errors[0] < math.inf:
+                        release_errors = errors
+                    feedback = InstallPanel.Feedback(
+                        phase=phase,
+                        progress=progress,
+                        position_error=errors[0],
+                        orientation_error=errors[1],
+                        stability_margin=margin,
+                    )
+                elif goal.kind == "turn":
+                    feedback = TurnInPlace.Feedback(
+                        turned_angle=measured_turn, progress=progress, stability_margin=margin
+                    )
+                else:
+                    remaining = float(
+                        np.linalg.norm(
+                            np.array([goal.request.goal.pose.position.x, goal.request.goal.pose.position.y])
+                            - sample.trunk.position[:2]
+                        )
+                    )
+                    feedback = WalkTo.Feedback(distance_remaining=remaining, progress=progress, stability_margin=margin)
+                goal_handle.publish_feedback(feedback)
+                if plan.ended(t) and (self._fresh(self._base) or goal.stopping):
+                    break
+            return self._finish(goal_handle, goal, measured_turn, drift, release_errors)
+        finally:
+            with self._lock:
+                self._goal = None
+                if self._plan is not None and self._plan.kind != "stand":
+                    start = self.planner.start_from(self._plan, self._plan_time(), self._arm_joints())
+                    self._plan = self.planner.plan_stand(start)
+
+    def _ee_errors(self, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:
+        measured = self._measured_ee()
+        if measured is None:
+            return math.inf, math.inf
+        return float(np.linalg.norm(measured[0] - position)), angle_between(measured[1], rotation)
+
+    def _monitor_phases(self, goal: ActiveGoal, t: float) -> None:
+        """Each installation phase must end within its tolerance before its timeout.
+
+        At a phase's end the measured ee_link pose is compared with the phase's end pose.
+        Standing, the plan clock waits there (every target is at rest at a phase boundary,
+        so waiting steps nothing) until the tolerance is met; walking, the trunk cannot wait,
+        so the tracking error to the running target is checked instead. Past the timeout the
+        task stops smoothly with the phase's name and error.
+        """
+        phases = goal.motion.plan.end_effector.phases
+        if goal.next_phase >= len(phases):
+            return
+        phase = phases[goal.next_phase]
+        if t < phase.t1:
+            return
+        if goal.walking:
+            sample = self._plan.sample(t)
+            errors = self._ee_errors(sample.end_effector.position, sample.end_effector.rotation)
+        else:
+            errors = self._ee_errors(*phase.end_pose())
+        if errors[0] <= phase.position_tolerance and errors[1] <= phase.orientation_tolerance:
+            goal.next_phase += 1
+            return
+        if t - phase.t0 >= phase.timeout:
+            error = (
+                "no ee_link measurement"
+                if errors[0] == math.inf
+                else (f"ee_link {errors[0] * 1000:.1f} mm, {math.degrees(errors[1]):.2f} deg from its target")
+            )
+            self._stop(t, f"phase {phase.name!r} timed out after {phase.timeout:.1f} s: {error}")
+        elif not goal.walking:
+            self._offset += t - phase.t1  # hold the plan at the phase's end
+
+    def _finish(self, goal_handle, goal: ActiveGoal, measured_turn: float, drift: float, release_errors):
+        action_type = {"turn": TurnInPlace, "walk": WalkTo, "install": InstallPanel}[goal.kind]
+        result = action_type.Result()
+        if goal.kind == "turn":
+            result.heading_error = float(goal.request.angle - measured_turn)
+            result.base_drift = drift
+            ok = (
+                abs(result.heading_error) <= self.config.turn.final_heading_tolerance
+                and drift <= self.config.turn.drift_tolerance
+            )
+            failure = f"heading error {math.degrees(result.heading_error):.2f} deg, drift {drift * 1000:.0f} mm"
+        elif goal.kind == "walk":
+            position, rotation = self._base.value
+            target, target_rotation = conversions.pose_from_message(goal.request.goal.pose)
+            result.position_error = float(np.linalg.norm(position[:2] - target[:2]))
+            result.heading_error = float(math.remainder(yaw_of(target_rotation) - yaw_of(rotation), 2.0 * math.pi))
+            ok = (
+                result.position_error <= self.config.walk.position_tolerance
+                and abs(result.heading_error) <= self.config.walk.heading_tolerance
+            )
+            failure = (
+                f"position error {result.position_error:.3f} m, "
+                f"heading error {math.degrees(result.heading_error):.2f} deg"
+            )
+        else:
+            result.final_position_error, result.final_orientation_error = (float(x) for x in release_errors)
+            dock = next(p for p in goal.motion.plan.end_effector.phases if p.name == "dock")
+            ok = (
+                result.final_position_error <= dock.position_tolerance
+                and result.final_orientation_error <= dock.orientation_tolerance
+            )
+            failure = (
+                f"release error {result.final_position_error * 1000:.1f} mm, "
+                f"{math.degrees(result.final_orientation_error):.2f} deg (docking tolerance "
+                f"{dock.position_tolerance * 1000:.1f} mm, {math.degrees(dock.orientation_tolerance):.2f} deg)"
+            )
+        if goal.abort_reason == "cancelled":
+            result.success, result.message = False, "cancelled: stopped smoothly"
+            goal_handle.canceled()
+        elif goal.abort_reason:
+            result.success, result.message = False, goal.abort_reason
+            goal_handle.abort()
+        elif ok:
+            result.success, result.message = True, ""
+            goal_handle.succeed()
+        else:
+            result.success, result.message = False, failure
+            goal_handle.abort()
+        self._report(
+            DiagnosticStatus.OK if result.success else DiagnosticStatus.WARN,
+            f"{goal.kind} goal finished: {'success' if result.success else result.message}",
+        )
+        return result
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = PlannerNode()
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()

@@ -1,0 +1,230 @@
+"""The planner node over real DDS on localhost: accept, feedback, result, reject with the
+reason, one goal at a time, cancel with a smooth stop, hold without state.
+
+A stand-in for the WBC and the machine echoes the planned trunk pose on base_state and the
+arm joints that realize end_effector_target (the planner's own arm IK) on joint_states.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from action_msgs.msg import GoalStatus
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.action import ActionClient
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
+from curtainbot_msgs.msg import EndEffectorTarget, TrunkTarget
+from curtainbot_planner.conversions import pose_from_message, pose_message
+from curtainbot_planner.planner_node import PlannerNode
+from curtainbot_planner.rotations import rotation_from_rpy
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
+
+FAST = {  # a quicker gait and shorter phases, so that each goal takes seconds
+    "gait.cycle_time": 2.0,
+    "trunk.ramp_time": 1.0,
+    "trunk.posture_time": 1.0,
+    "stop_time": 1.0,
+    **{
+        f"task.phases.{name}.duration": 1.0
+        for name in ("pick", "lift", "approach", "align", "release", "retract")  # dock keeps its slow 5 s
+    },
+}
+
+
+class Machine:
+    """Echoes the targets as the measured state (a perfect WBC on a perfect machine)."""
+
+    def __init__(self, node, model, echo: bool = True) -> None:
+        self.node, self.model, self.echo = node, model, echo
+        self.trunk_targets: list[tuple[float, TrunkTarget]] = []
+        self.diagnostics: list[str] = []
+        self.arm_q = model.carry_joint_positions.copy()
+        self.trunk = None
+        self.base_publisher = node.create_publisher(Odometry, "base_state", 10)
+        self.joint_publisher = node.create_publisher(JointState, "joint_states", 10)
+        node.create_subscription(TrunkTarget, "trunk_target", self.trunk_callback, 10)
+        node.create_subscription(EndEffectorTarget, "end_effector_target", self.ee_callback, 10)
+        node.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, 10)
+        node.create_timer(0.02, self.publish_state)
+
+    def trunk_callback(self, message: TrunkTarget) -> None:
+        self.trunk_targets.append((time.monotonic(), message))
+        self.trunk = pose_from_message(message.pose)
+
+    def ee_callback(self, message: EndEffectorTarget) -> None:
+        if self.trunk is None:
+            return
+        position, rotation = pose_from_message(message.pose)
+        result = self.model.solve_arm_ik(*self.trunk, position, rotation, self.arm_q)
+        self.arm_q = result.joint_positions
+
+    def diagnostics_callback(self, message: DiagnosticArray) -> None:
+        self.diagnostics += [status.message for status in message.status]
+
+    def publish_state(self) -> None:
+        if not self.echo:
+            return
+        stamp = self.node.get_clock().now().to_msg()
+        position, rotation = self.trunk if self.trunk is not None else (np.array([0.0, 0.0, 0.84]), np.eye(3))
+        odometry = Odometry()
+        odometry.header.stamp, odometry.header.frame_id, odometry.child_frame_id = stamp, "odom", "base_link"
+        odometry.pose.pose = pose_message(position, rotation)
+        self.base_publisher.publish(odometry)
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = list(self.model.arm_joint_names)
+        joints.position = [float(x) for x in self.arm_q]
+        self.joint_publisher.publish(joints)
+
+
+@pytest.fixture
+def graph(ros_context, request):
+    echo = getattr(request, "param", True)
+    import rclpy
+
+    planner = PlannerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in FAST.items()])
+    helper = rclpy.create_node("machine_and_operator", context=ros_context)
+    machine = Machine(helper, planner.planner.model, echo)
+    executor = MultiThreadedExecutor(num_threads=4, context=ros_context)
+    executor.add_node(planner)
+    executor.add_node(helper)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield planner, helper, machine
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        helper.destroy_node()
+        planner.destroy_node()
+
+
+def wait_for(condition, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return condition()
+
+
+def send(helper, action_type, name: str, goal, feedback: list):
+    client = ActionClient(helper, action_type, name)
+    assert client.wait_for_server(timeout_sec=10.0)
+    future = client.send_goal_async(goal, feedback_callback=lambda message: feedback.append(message.feedback))
+    assert wait_for(future.done, 20.0), "no goal response"
+    return client, future.result()
+
+
+def result_of(handle, timeout: float):
+    future = handle.get_result_async()
+    assert wait_for(future.done, timeout), "no result"
+    return future.result()
+
+
+def velocity_step(targets: list[tuple[float, TrunkTarget]]) -> float:
+    """Largest step of the trunk velocity target between consecutive messages beyond what
+    their stamped acceleration feed-forward explains [m/s, rad/s] (zero for a C1 stream,
+    whatever the publishing jitter)."""
+    messages = [m for _, m in targets]
+    t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in messages])
+    v = np.array([[m.twist.linear.x, m.twist.linear.y, m.twist.angular.z] for m in messages])
+    a = np.array([[m.accel.linear.x, m.accel.linear.y, m.accel.angular.z] for m in messages])
+    if len(t) < 2:
+        return 0.0
+    gap = np.diff(v, axis=0) - np.diff(t)[:, None] * (a[1:] + a[:-1]) / 2.0
+    return float(np.abs(gap).max())
+
+
+def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
+    planner, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0), "the planner does not hold the measured pose"
+    feedback: list = []
+    _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), feedback)
+    assert handle.accepted
+    response = result_of(handle, 40.0)
+    assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+    assert response.result.success and response.result.message == ""
+    assert abs(response.result.heading_error) < math.radians(1.0)
+    assert response.result.base_drift < 0.01
+    assert feedback and 0.0 < max(f.progress for f in feedback) <= 1.0
+    assert max(f.turned_angle for f in feedback) == pytest.approx(0.3, abs=0.02)
+    assert all(f.stability_margin >= planner.config.stability.margin for f in feedback)
+    assert velocity_step(machine.trunk_targets) < 2e-3  # a smooth stream: no step in the targets
+
+
+def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0)
+    goal.panel_target.header.frame_id = "odom"
+    goal.panel_target.pose = pose_message(np.array([4.5, 0.0, 1.6]), np.eye(3))
+    _, handle = send(helper, InstallPanel, "install_panel", goal, [])
+    assert not handle.accepted
+    assert wait_for(lambda: any("rejected" in m and "workspace" in m for m in machine.diagnostics), 5.0), (
+        machine.diagnostics
+    )
+
+
+def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    goal = WalkTo.Goal()
+    goal.goal.header.frame_id = "odom"
+    goal.goal.pose = pose_message(np.array([1.5, 0.0, 0.84]), np.eye(3))
+    feedback: list = []
+    _, handle = send(helper, WalkTo, "walk_to", goal, feedback)
+    assert handle.accepted
+    assert wait_for(lambda: len(feedback) > 15, 10.0)  # walking for a while
+    _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
+    assert not second.accepted
+    assert wait_for(lambda: any("another motion goal" in m for m in machine.diagnostics), 5.0)
+    moving = np.hypot(machine.trunk_targets[-1][1].twist.linear.x, machine.trunk_targets[-1][1].twist.linear.y)
+    assert moving > 0.01
+    cancel = handle.cancel_goal_async()
+    assert wait_for(cancel.done, 5.0)
+    response = result_of(handle, 20.0)
+    assert response.status == GoalStatus.STATUS_CANCELED
+    assert "cancelled" in response.result.message
+    last = machine.trunk_targets[-1][1]
+    assert np.hypot(last.twist.linear.x, last.twist.linear.y) < 1e-6  # at rest
+    assert last.pose.position.x < 1.5 - 0.2  # stopped short of the goal
+    assert velocity_step(machine.trunk_targets) < 2e-3
+
+
+@pytest.mark.timeout(150)
+def test_install_panel_runs_its_phases_and_docks(graph) -> None:
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0)
+    goal.panel_target.header.frame_id = "odom"
+    goal.panel_target.pose = pose_message(np.array([2.5, 0.0, 1.6]), rotation_from_rpy(0.0, 0.0, 0.0))
+    feedback: list = []
+    _, handle = send(helper, InstallPanel, "install_panel", goal, feedback)
+    assert handle.accepted
+    response = result_of(handle, 90.0)
+    assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+    assert response.result.final_position_error <= 0.003
+    assert response.result.final_orientation_error <= math.radians(0.5)
+    phases = [f.phase for f in feedback]
+    seen = [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
+    assert seen == ["pick", "lift", "approach", "align", "dock", "release", "retract"]
+    assert max(f.position_error for f in feedback if f.phase == "dock") < 0.005  # tracked while docking
+
+
+@pytest.mark.parametrize("graph", [False], indirect=True)
+def test_without_state_it_holds_and_rejects_goals(graph) -> None:
+    _, helper, machine = graph
+    time.sleep(1.0)
+    assert machine.trunk_targets == []  # nothing to hold on to: no targets at all
+    _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), [])
+    assert not handle.accepted
+    assert wait_for(lambda: any("no fresh base_state" in m for m in machine.diagnostics), 5.0)
