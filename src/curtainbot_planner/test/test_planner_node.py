@@ -8,24 +8,28 @@ arm joints that realize end_effector_target (the planner's own arm IK) on joint_
 from __future__ import annotations
 
 import math
+import signal
+import subprocess
+import sys
 import threading
 import time
 
 import numpy as np
 import pytest
+import yaml
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
-from rclpy.executors import MultiThreadedExecutor
-from rclpy.parameter import Parameter
+from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
 from curtainbot_msgs.msg import EndEffectorTarget, TrunkTarget
 from curtainbot_planner.conversions import pose_from_message, pose_message
-from curtainbot_planner.planner_node import PlannerNode
+from curtainbot_planner.planner_config import planner_config_from_dict, unflatten_parameters
 from curtainbot_planner.rotations import rotation_from_rpy
+from curtainbot_planner.whole_body_model import WholeBodyModel
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
 
@@ -65,8 +69,7 @@ class Machine:
         if self.trunk is None:
             return
         position, rotation = pose_from_message(message.pose)
-        result = self.model.solve_arm_ik(*self.trunk, position, rotation, self.arm_q)
-        self.arm_q = result.joint_positions
+        self.arm_q = self.model.solve_arm_ik(*self.trunk, position, rotation, self.arm_q).joint_positions
 
     def diagnostics_callback(self, message: DiagnosticArray) -> None:
         self.diagnostics += [status.message for status in message.status]
@@ -88,25 +91,37 @@ class Machine:
 
 
 @pytest.fixture
-def graph(ros_context, request):
-    echo = getattr(request, "param", True)
+def graph(ros_context, request, robot, tmp_path):
+    """The planner in a process of its own (as deployed), the machine and operator here."""
     import rclpy
 
-    planner = PlannerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in FAST.items()])
+    echo = getattr(request, "param", True)
+    parameters = tmp_path / "planner.yaml"
+    parameters.write_text(yaml.safe_dump({"planner": {"ros__parameters": unflatten_parameters(FAST)}}))
+    process = subprocess.Popen(
+        [sys.executable, "-m", "curtainbot_planner.planner_node", "--ros-args", "--params-file", str(parameters)],
+        stdout=subprocess.DEVNULL,
+        stderr=None,
+    )
+    config = planner_config_from_dict(unflatten_parameters(FAST))
     helper = rclpy.create_node("machine_and_operator", context=ros_context)
-    machine = Machine(helper, planner.planner.model, echo)
-    executor = MultiThreadedExecutor(num_threads=4, context=ros_context)
-    executor.add_node(planner)
+    machine = Machine(helper, WholeBodyModel(robot, config.arm), echo)
+    executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(helper)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
     try:
-        yield planner, helper, machine
+        yield config, helper, machine
     finally:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=5.0)
         executor.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
         helper.destroy_node()
-        planner.destroy_node()
 
 
 def wait_for(condition, timeout: float) -> bool:
@@ -140,12 +155,16 @@ def velocity_step(targets: list[tuple[float, TrunkTarget]]) -> float:
     a = np.array([[m.accel.linear.x, m.accel.linear.y, m.accel.angular.z] for m in messages])
     if len(t) < 2:
         return 0.0
-    gap = np.diff(v, axis=0) - np.diff(t)[:, None] * (a[1:] + a[:-1]) / 2.0
-    return float(np.abs(gap).max())
+    dt = np.diff(t)
+    assert len(t) / (t[-1] - t[0]) > 50.0, "the target stream is not at its 100 Hz rate"
+    gap = np.diff(v, axis=0) - dt[:, None] * (a[1:] + a[:-1]) / 2.0
+    # consecutive samples only: across a message the loaded machine delayed, the trapezoid
+    # rule's own error (dt^3 / 12 times the snap) grows past any useful bound
+    return float(np.abs(gap[dt < 0.03]).max())
 
 
 def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
-    planner, helper, machine = graph
+    config, helper, machine = graph
     assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0), "the planner does not hold the measured pose"
     feedback: list = []
     _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), feedback)
@@ -157,8 +176,8 @@ def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
     assert response.result.base_drift < 0.01
     assert feedback and 0.0 < max(f.progress for f in feedback) <= 1.0
     assert max(f.turned_angle for f in feedback) == pytest.approx(0.3, abs=0.02)
-    assert all(f.stability_margin >= planner.config.stability.margin for f in feedback)
-    assert velocity_step(machine.trunk_targets) < 2e-3  # a smooth stream: no step in the targets
+    assert all(f.stability_margin >= config.stability.margin for f in feedback)
+    assert velocity_step(machine.trunk_targets) < 1e-3  # a smooth stream: no step in the targets
 
 
 def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
@@ -197,7 +216,7 @@ def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
     last = machine.trunk_targets[-1][1]
     assert np.hypot(last.twist.linear.x, last.twist.linear.y) < 1e-6  # at rest
     assert last.pose.position.x < 1.5 - 0.2  # stopped short of the goal
-    assert velocity_step(machine.trunk_targets) < 2e-3
+    assert velocity_step(machine.trunk_targets) < 1e-3
 
 
 @pytest.mark.timeout(150)
@@ -228,3 +247,22 @@ def test_without_state_it_holds_and_rejects_goals(graph) -> None:
     _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), [])
     assert not handle.accepted
     assert wait_for(lambda: any("no fresh base_state" in m for m in machine.diagnostics), 5.0)
+
+
+def test_stale_state_mid_motion_stops_smoothly_and_aborts(graph) -> None:
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    goal = WalkTo.Goal()
+    goal.goal.header.frame_id = "odom"
+    goal.goal.pose = pose_message(np.array([1.5, 0.0, 0.84]), np.eye(3))
+    feedback: list = []
+    _, handle = send(helper, WalkTo, "walk_to", goal, feedback)
+    assert handle.accepted
+    assert wait_for(lambda: len(feedback) > 15, 10.0)
+    machine.echo = False  # base_state stops: the planner must not extrapolate blindly
+    response = result_of(handle, 20.0)
+    assert response.status == GoalStatus.STATUS_ABORTED
+    assert "stale" in response.result.message
+    last = machine.trunk_targets[-1][1]
+    assert np.hypot(last.twist.linear.x, last.twist.linear.y) < 1e-6
+    assert velocity_step(machine.trunk_targets) < 1e-3
