@@ -2,9 +2,11 @@
 
 A thin shell around `MotionPlanner`. One plan runs at a time, on a local plan clock
 (node clock minus an offset); the timer samples it at `rate` and publishes trunk_target,
-end_effector_target and swing_foot_targets. Goals are planned and validated in the goal
-callback: an unreachable or unstable goal is rejected and the reason goes to the log and
-`diagnostics`. Cancel, stale state and phase timeouts replace the running plan by a
+end_effector_target and swing_foot_targets. The goal callback rejects at once what needs no
+planning (a second goal, no fresh state, a moving robot); an accepted goal is then planned
+and validated at every sample while the robot holds, and an unreachable or unstable one
+ends there, before anything moves, with the reason in the result's message ("... goal
+rejected: ...") and on `diagnostics`. Cancel, stale state and phase timeouts replace the running plan by a
 smooth stop planned from its current state, so the targets never step. Without a fresh
 base_state the node holds: it starts nothing and keeps publishing the plan's rest state.
 """
@@ -12,6 +14,7 @@ base_state the node holds: it starts nothing and keeps publishing the plan's res
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
 from dataclasses import dataclass
@@ -55,8 +58,8 @@ class Stamped:
 
 @dataclass
 class ActiveGoal:
-    kind: str  # "turn", "walk", "install"
-    motion: PlannedMotion
+    kind: str  # the action's name until planned, then "turn", "walk", "install"
+    motion: PlannedMotion | None
     request: object
     abort_reason: str = ""
     stopping: bool = False
@@ -81,6 +84,7 @@ class PlannerNode(Node):
         self._offset = 0.0  # [s] node time of plan time 0
         self._goal: ActiveGoal | None = None
         self._pending: ActiveGoal | None = None
+        self._pending_start = None
         self._reserved = False
         self._base: Stamped | None = None
         self._arm: Stamped | None = None
@@ -278,30 +282,11 @@ class PlannerNode(Node):
                 return GoalResponse.REJECT
             self._reserved = True
             sample = self._plan.sample(self._plan_time())
-        try:
-            start = self.planner.standing_start(
-                0.0,
-                sample.trunk.position[0],
-                sample.trunk.position[1],
-                sample.trunk.yaw,
-                self._arm_joints(),
-                z=sample.trunk.position[2],
-            )
-            motion, kind = self._plan_goal(action, request, start)
-        except (PlannerError, ValueError) as error:
-            with self._lock:
-                self._reserved = False
-            self._report(DiagnosticStatus.WARN, f"{action} goal rejected: {error}")
-            return GoalResponse.REJECT
-        walking = kind == "install" and bool(request.walk_while_installing)
-        goal = ActiveGoal(kind, motion, request, walking=walking)
         with self._lock:
-            self._pending = goal
-        self._report(
-            DiagnosticStatus.OK,
-            f"{action} goal accepted: {motion.plan.t_end:.1f} s plan, "
-            f"min stability margin {motion.report.min_stability_margin:.3f} m",
-        )
+            self._pending = ActiveGoal(
+                action, None, request, walking=bool(getattr(request, "walk_while_installing", False))
+            )
+            self._pending_start = sample
         return GoalResponse.ACCEPT
 
     def _plan_goal(self, action: str, request, start) -> tuple[PlannedMotion, str]:
@@ -331,8 +316,35 @@ class PlannerNode(Node):
         return CancelResponse.ACCEPT
 
     def execute_callback(self, goal_handle):
+        """Plan the accepted goal (the robot keeps holding meanwhile), then run it."""
         with self._lock:
-            goal, self._pending = self._pending, None
+            goal, sample, self._pending = self._pending, self._pending_start, None
+        action = goal.kind
+        try:
+            start = self.planner.standing_start(
+                0.0,
+                sample.trunk.position[0],
+                sample.trunk.position[1],
+                sample.trunk.yaw,
+                self._arm_joints(),
+                z=sample.trunk.position[2],
+            )
+            goal.motion, goal.kind = self._plan_goal(action, goal.request, start)
+        except (PlannerError, ValueError) as error:
+            with self._lock:
+                self._reserved = False
+            reason = f"{action} goal rejected: {error}"
+            self._report(DiagnosticStatus.WARN, reason)
+            goal_handle.abort()
+            result = {"turn_in_place": TurnInPlace, "walk_to": WalkTo, "install_panel": InstallPanel}[action].Result()
+            result.success, result.message = False, reason
+            return result
+        self._report(
+            DiagnosticStatus.OK,
+            f"{action} goal planned: {goal.motion.plan.t_end:.1f} s, "
+            f"min stability margin {goal.motion.report.min_stability_margin:.3f} m",
+        )
+        with self._lock:
             self._goal, self._reserved = goal, False
             self._plan, self._offset = goal.motion.plan, self.now()
         start_base = self._base.value[0].copy()
@@ -488,6 +500,9 @@ class PlannerNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    # Planning runs in Python beside the 100 Hz target timer: switch threads often enough
+    # that the timer keeps its rate while a goal is being planned.
+    sys.setswitchinterval(5e-4)
     rclpy.init(args=args)
     node = PlannerNode()
     executor = MultiThreadedExecutor(num_threads=4)

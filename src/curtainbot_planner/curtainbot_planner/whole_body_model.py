@@ -112,6 +112,7 @@ class WholeBodyModel:
         target_rotation: np.ndarray,
         initial: np.ndarray | None = None,
         iterations: int | None = None,
+        seed_fallback: bool = True,
     ) -> ArmIkResult:
         """Arm joint angles putting ee_link at the target pose in odom, the trunk held fixed.
 
@@ -124,7 +125,7 @@ class WholeBodyModel:
         target_r = trunk_rotation.T @ np.asarray(target_rotation)
         if initial is not None:
             result = self._solve_arm_ik(target_p, target_r, np.array(initial, dtype=float), iterations)
-            if result.converged:
+            if result.converged or not seed_fallback:
                 return result
         return self._solve_arm_ik(target_p, target_r, self.seed_for(target_p, target_r), iterations)
 

@@ -38,7 +38,7 @@ FAST = {  # a quicker gait and shorter phases, so that each goal takes seconds
     "trunk.ramp_time": 1.0,
     "trunk.posture_time": 1.0,
     "stop_time": 1.0,
-    "state_timeout": 2.0,  # two cores shared with other test runs: allow the echo to lag
+    "state_timeout": 4.0,  # two cores shared with other test runs: allow the echo to lag
     **{
         f"task.phases.{name}.duration": 1.0
         for name in ("pick", "lift", "approach", "align", "release", "retract")  # dock keeps its slow 5 s
@@ -55,7 +55,6 @@ class Machine:
         self.diagnostics: list[str] = []
         self.arm_q = model.carry_joint_positions.copy()
         self.trunk = None
-        self.ee_target = None
         self.base_publisher = node.create_publisher(Odometry, "base_state", 10)
         self.joint_publisher = node.create_publisher(JointState, "joint_states", 10)
         node.create_subscription(TrunkTarget, "trunk_target", self.trunk_callback, 10)
@@ -68,7 +67,13 @@ class Machine:
         self.trunk = pose_from_message(message.pose)
 
     def ee_callback(self, message: EndEffectorTarget) -> None:
-        self.ee_target = pose_from_message(message.pose)
+        if self.trunk is None:
+            return
+        position, rotation = pose_from_message(message.pose)  # same sample as the trunk target just before
+        result = self.model.solve_arm_ik(
+            *self.trunk, position, rotation, self.arm_q, iterations=20, seed_fallback=False
+        )
+        self.arm_q = result.joint_positions
 
     def diagnostics_callback(self, message: DiagnosticArray) -> None:
         self.diagnostics += [status.message for status in message.status]
@@ -76,8 +81,6 @@ class Machine:
     def publish_state(self) -> None:
         if not self.echo:
             return
-        if self.trunk is not None and self.ee_target is not None:  # the arm joints realizing the latest target
-            self.arm_q = self.model.solve_arm_ik(*self.trunk, *self.ee_target, self.arm_q).joint_positions
         stamp = self.node.get_clock().now().to_msg()
         position, rotation = self.trunk if self.trunk is not None else (np.array([0.0, 0.0, 0.84]), np.eye(3))
         odometry = Odometry()
