@@ -191,10 +191,13 @@ def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
     goal.panel_target.header.frame_id = "odom"
     goal.panel_target.pose = pose_message(np.array([4.5, 0.0, 1.6]), np.eye(3))
     _, handle = send(helper, InstallPanel, "install_panel", goal, [])
-    assert not handle.accepted
-    assert wait_for(lambda: any("rejected" in m and "workspace" in m for m in machine.diagnostics), 5.0), (
-        machine.diagnostics
-    )
+    response = result_of(handle, 30.0)  # planned while holding, refused before anything moves
+    assert response.status == GoalStatus.STATUS_ABORTED
+    assert not response.result.success
+    assert "rejected" in response.result.message and "outside the arm's workspace" in response.result.message
+    assert wait_for(lambda: any("rejected" in m and "workspace" in m for m in machine.diagnostics), 5.0)
+    positions = np.array([[m.pose.position.x, m.pose.position.y] for _, m in machine.trunk_targets])
+    assert np.abs(positions - positions[0]).max() < 1e-9  # the robot held still
 
 
 def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
