@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from curtainbot_model.exceptions import ModelError
+from curtainbot_model.support_polygon import support_margin
 from curtainbot_planner.exceptions import UnreachableGoalError, UnstablePlanError
-from curtainbot_planner.stability import support_margin
 from curtainbot_planner.target_sampling import PlanSample, WholeBodyPlan, sample_times
 from curtainbot_planner.whole_body_model import WholeBodyModel
 
@@ -69,7 +69,7 @@ def check_sample(
     payload = ee.payload_mass if ee.suction_on else 0.0
     com = model.center_of_mass(trunk_p, trunk_r, leg_q, arm_q, payload)
     stance_xy = np.array([f.position[:2] for f in sample.feet if f.in_contact])
-    value = support_margin(stance_xy, com[:2])
+    value = support_margin(com[:2], stance_xy)
     if value < margin:
         raise UnstablePlanError(
             f"centre of mass {value:.3f} m inside the support polygon, below the {margin:.3f} m margin "

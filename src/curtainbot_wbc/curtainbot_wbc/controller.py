@@ -23,12 +23,12 @@ import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, TaskLevel
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
-from curtainbot_wbc.support_polygon import support_margin
 from curtainbot_wbc.tasks import (
     FootTarget,
     FrameTarget,
