@@ -16,11 +16,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import threading
 import time
 from pathlib import Path
 
-import can
 import numpy as np
 import rclpy
 from rclpy.context import Context
@@ -37,17 +35,21 @@ from curtainbot_msgs.msg import JointCommand
 RESULTS = Path(__file__).resolve().parent / "results" / "hydraulics.json"
 
 
-class Sniffer(can.Listener):
+class Sniffer:
+    """Sees the bus through the simulated machine's tap: every frame it receives (the driver's,
+    with python-can's send timestamp) and sends. A third virtual bus per channel with a Notifier
+    would cost every frame another copy and every channel another thread: measurement overhead
+    that the deployed process does not have."""
+
     def __init__(self) -> None:
-        self.lock = threading.Lock()
         self.last_setpoint_time = 0.0  # [s] time.time() of the latest set-point frame
         self.payloads: dict[int, bytes] = {}
 
-    def on_message_received(self, msg: can.Message) -> None:
-        with self.lock:
-            self.payloads[msg.arbitration_id] = bytes(msg.data)
-            if 0x200 <= msg.arbitration_id < 0x280:
-                self.last_setpoint_time = msg.timestamp
+    def __call__(self, received: bool, frame) -> None:
+        frame_id, data = frame[1], frame[2]
+        self.payloads[frame_id] = data
+        if received and 0x200 <= frame_id < 0x280:
+            self.last_setpoint_time = frame.timestamp
 
 
 def spin_for(executor: SingleThreadedExecutor, seconds: float, until=None) -> None:
@@ -66,14 +68,12 @@ def main() -> None:
     channels = tuple(f"bench_{name}" for name in ("legs_left", "legs_right", "arm"))
     context = Context()
     rclpy.init(context=context)
-    sniff_buses = [can.Bus(interface="virtual", channel=name) for name in channels]
     sniffer = Sniffer()
-    notifiers = [can.Notifier(bus, [sniffer], timeout=0.05) for bus in sniff_buses]
     nodes = []
     try:
         # Supervision timeouts with room for a shared, loaded machine; the latency is what is measured.
         timing = ControllerTiming(pc_heartbeat_timeout=0.3, setpoint_timeout=0.15)
-        sim = SimulatedMachineNode(context=context, config=DriverConfig(channels=channels), timing=timing)
+        sim = SimulatedMachineNode(context=context, config=DriverConfig(channels=channels), timing=timing, tap=sniffer)
         overrides = {"channels": list(channels), "heartbeat_timeout": 0.3, "feedback_timeout": 0.3}
         driver = HydraulicsDriverNode(context=context, parameter_overrides=overrides)
         probe = rclpy.create_node("bench_probe", context=context)
@@ -117,10 +117,6 @@ def main() -> None:
         e2e = np.array(end_to_end) * 1e6
         payloads = dict(sniffer.payloads)
     finally:
-        for notifier in notifiers:
-            notifier.stop()
-        for bus in sniff_buses:
-            bus.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.shutdown(context=context)

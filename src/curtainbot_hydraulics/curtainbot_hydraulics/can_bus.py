@@ -14,7 +14,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import can
 
@@ -23,8 +23,7 @@ from curtainbot_hydraulics.exceptions import BusError
 ERROR_PAUSE = 0.01  # [s] the receive thread pauses this long after a bus error (no busy loop)
 
 
-@dataclass(frozen=True)
-class ReceivedFrame:
+class ReceivedFrame(NamedTuple):
     channel: int
     frame_id: int
     data: bytes
@@ -80,8 +79,10 @@ class CanChannel:
         backoff_initial: float,
         backoff_max: float,
         bus_factory: Callable[..., can.BusABC] = can.Bus,
+        threaded: bool = True,
     ) -> None:
         self.index = index
+        self.threaded = threaded
         self.interface = interface
         self.channel = channel
         self.bitrate = bitrate
@@ -106,10 +107,11 @@ class CanChannel:
             kwargs["data_bitrate"] = self.data_bitrate
         try:
             self.bus = self.bus_factory(**kwargs)
-            listeners: list[can.Listener] = [_QueueListener(self.index, self.frames, self)]
-            if self.writer is not None:
-                listeners.append(self.writer)
-            self.notifier = can.Notifier(self.bus, listeners, timeout=0.05)
+            if self.threaded:
+                listeners: list[can.Listener] = [_QueueListener(self.index, self.frames, self)]
+                if self.writer is not None:
+                    listeners.append(self.writer)
+                self.notifier = can.Notifier(self.bus, listeners, timeout=0.05)
         except (can.CanError, OSError, ValueError) as error:
             self.close()
             raise BusError(f"cannot open {self.interface}:{self.channel}: {error}", self.channel) from error
@@ -154,6 +156,23 @@ class CanChannel:
             message.is_rx = False
             self.writer.on_message_received(message)
 
+    def poll(self, out: list[ReceivedFrame], limit: int) -> None:
+        """Unthreaded channels: append what the bus holds (recv with timeout 0, never blocks)."""
+        bus = self.bus
+        if bus is None or self.failure is not None:
+            return
+        index, writer = self.index, self.writer
+        try:
+            for _ in range(limit):
+                msg = bus.recv(0.0)
+                if msg is None:
+                    return
+                out.append(ReceivedFrame(index, msg.arbitration_id, bytes(msg.data), msg.timestamp, msg.is_error_frame))
+                if writer is not None:
+                    writer.on_message_received(msg)
+        except (can.CanError, OSError, ValueError) as error:
+            self.mark_failed(f"receive: {type(error).__name__}: {error}")
+
     @property
     def is_open(self) -> bool:
         return self.bus is not None and self.failure is None
@@ -173,7 +192,11 @@ class CanBusSet:
         backoff_max: float,
         log_file: str = "",
         bus_factory: Callable[..., can.BusABC] = can.Bus,
+        threaded: bool = True,
     ) -> None:
+        """threaded: a can.Notifier thread per channel (the driver); False: `drain` polls the
+        buses (a simulated machine on the virtual bus: no receive threads to contend for the GIL)."""
+        self.threaded = threaded
         self.frames: queue.SimpleQueue[ReceivedFrame] = queue.SimpleQueue()
         self.writer: _LockedWriter | None = None
         if log_file:
@@ -194,6 +217,7 @@ class CanBusSet:
                 backoff_initial,
                 backoff_max,
                 bus_factory,
+                threaded,
             )
             for k, name in enumerate(channels)
         ]
@@ -215,10 +239,15 @@ class CanBusSet:
 
     def drain(self, limit: int = 10_000) -> list[ReceivedFrame]:
         """Every frame received so far (never blocks)."""
-        frames = []
+        frames: list[ReceivedFrame] = []
+        if not self.threaded:
+            for channel in self.channels:
+                channel.poll(frames, limit - len(frames))
+            return frames
+        get = self.frames.get_nowait
         for _ in range(limit):
             try:
-                frames.append(self.frames.get_nowait())
+                frames.append(get())
             except queue.Empty:
                 break
         return frames

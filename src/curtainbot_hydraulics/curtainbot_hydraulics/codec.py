@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import cantools
+import numpy as np
 from cantools.database.can import Database, Message
 
 from curtainbot_hydraulics.exceptions import (
@@ -41,6 +42,7 @@ def _crc8_table() -> tuple[int, ...]:
 
 
 _CRC8_TABLE = _crc8_table()
+_CRC8_ARRAY = np.array(_CRC8_TABLE, dtype=np.uint8)
 
 
 def crc8_sae_j1850(data: bytes | bytearray) -> int:
@@ -218,3 +220,111 @@ class Codec:
             elif f.name != "checksum":
                 signals[f.name] = raw * f.scale + f.offset
         return DecodedFrame(message.name, frame_id, signals, counter)
+
+
+class BatchCodec:
+    """Encode or decode many frames of one signal layout in one numpy pass.
+
+    For frame families that share their layout and differ only in ID (the 30
+    `PC_Setpoint_*`, the 30 `MC_Feedback_*`): the same range checks, rounding, packing,
+    counter and CRC-8 as `Codec.encode` / `Codec.decode`, byte for byte (a test checks
+    it), at a few microseconds for the whole family instead of per frame.
+    `index` arguments select frames by their position in `names`.
+    """
+
+    def __init__(self, codec: Codec, names: list[str] | tuple[str, ...]) -> None:
+        if not names:
+            raise HydraulicsConfigError("BatchCodec needs at least one frame")
+        messages = [codec.message(name) for name in names]
+        self.names = tuple(names)
+        self.length = messages[0].length
+        fields = codec._layouts[self.names[0]]
+        shape = [(f.start, f.mask, f.signed, f.scale, f.offset, f.minimum, f.maximum, f.choices) for f in fields]
+        for name, message in zip(self.names, messages, strict=True):
+            other = codec._layouts[name]
+            if (
+                message.length != self.length
+                or [(f.start, f.mask, f.signed, f.scale, f.offset, f.minimum, f.maximum, f.choices) for f in other]
+                != shape
+                or [f.name for f in other] != [f.name for f in fields]
+            ):
+                raise HydraulicsConfigError(f"{name}: not the layout of {self.names[0]}")
+        if self.length > 8:
+            raise HydraulicsConfigError(f"{self.names[0]}: batch coding supports frames of up to 8 bytes")
+        self.fields = fields
+        self.signal_names = codec._signal_names[self.names[0]]
+        self.frame_ids = np.array([m.frame_id for m in messages], dtype=np.int64)
+        # The CRC state after the two ID bytes, per frame.
+        crc = np.full(len(names), 0xFF, dtype=np.uint8)
+        for shift in (0, 8):
+            crc = _CRC8_ARRAY[crc ^ ((self.frame_ids >> shift) & 0xFF).astype(np.uint8)]
+        self._id_crc = crc
+        self._all = np.arange(len(names))
+        self._choices = {f.name: np.array(sorted(f.choices), dtype=float) for f in fields if f.choices is not None}
+
+    def encode(self, values: Mapping[str, np.ndarray | float], counters: np.ndarray, index=None) -> list[bytes]:
+        """The payloads of frames `index` (default: all) with signal arrays `values` and `counters`."""
+        index = self._all if index is None else np.asarray(index)
+        n = len(index)
+        if values.keys() != self.signal_names:
+            raise CodecError(
+                f"{self.names[0]}: signals {sorted(values)} given, expected {sorted(self.signal_names)}",
+                frame=self.names[0],
+            )
+        word = np.zeros(n, dtype=np.uint64)
+        for f in self.fields:
+            if f.name == "checksum":
+                continue
+            if f.name == "counter":
+                raw = np.asarray(counters, dtype=np.int64) % COUNTER_MODULO
+            else:
+                try:
+                    value = np.broadcast_to(np.asarray(values[f.name], dtype=float), (n,))
+                except (TypeError, ValueError):
+                    raise CodecError(f"{self.names[0]}.{f.name}: not numbers", frame=self.names[0]) from None
+                ok = (value >= f.minimum - f.tolerance) & (value <= f.maximum + f.tolerance)  # False for NaN
+                choices = self._choices.get(f.name)
+                if choices is not None:
+                    ok &= np.isin(value, choices)
+                if not ok.all():
+                    j = int(np.flatnonzero(~ok)[0])
+                    low, high = (f.minimum, f.maximum) if f.choices is None else (min(f.choices), max(f.choices))
+                    raise SignalRangeError(self.names[index[j]], f.name, float(value[j]), low, high)
+                raw = np.clip(np.rint((value - f.offset) / f.scale), f.raw_min, f.raw_max).astype(np.int64)
+            word |= (raw & f.mask).astype(np.uint64) << np.uint64(f.start)
+        data = word.astype("<u8").view(np.uint8).reshape(n, 8)[:, : self.length].copy()
+        crc = self._id_crc[index]
+        for column in range(self.length - 1):
+            crc = _CRC8_ARRAY[crc ^ data[:, column]]
+        data[:, -1] = crc ^ 0xFF
+        buffer = data.tobytes()
+        size = self.length
+        return [buffer[k * size : (k + 1) * size] for k in range(n)]
+
+    def decode(self, index, payloads: list[bytes]) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+        """(valid, signals, counters) of frames `index` with `payloads` of the family's length.
+
+        `valid` is False where the checksum is wrong (those entries' values are garbage:
+        decode them with `Codec.decode` for the error).
+        """
+        index = np.asarray(index)
+        n = len(index)
+        data = np.frombuffer(b"".join(payloads), dtype=np.uint8).reshape(n, self.length)
+        crc = self._id_crc[index]
+        for column in range(self.length - 1):
+            crc = _CRC8_ARRAY[crc ^ data[:, column]]
+        valid = data[:, -1] == (crc ^ 0xFF)
+        padded = np.zeros((n, 8), dtype=np.uint8)
+        padded[:, : self.length] = data
+        word = padded.view("<u8").ravel()
+        signals: dict[str, np.ndarray] = {}
+        counters = np.zeros(n, dtype=np.int64)
+        for f in self.fields:
+            raw = ((word >> np.uint64(f.start)) & np.uint64(f.mask)).astype(np.int64)
+            if f.signed:
+                raw = np.where(raw > f.raw_max, raw - (f.mask + 1), raw)
+            if f.name == "counter":
+                counters = raw
+            elif f.name != "checksum":
+                signals[f.name] = raw * f.scale + f.offset
+        return valid, signals, counters

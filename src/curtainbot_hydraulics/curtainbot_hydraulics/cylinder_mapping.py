@@ -87,6 +87,14 @@ class CylinderMapping:
         self._b = np.array([g.child_radius for g in geometries])
         self._h = np.array([g.axial_offset for g in geometries])
         self._psi0 = np.array([g.psi0 for g in geometries])
+        # The primary cylinders' inverse (joint angle from length), as CylinderGeometry.joint_angle.
+        primary = self.cylinders.primary_cylinder
+        self._p_a, self._p_b, self._p_h = self._a[primary], self._b[primary], self._h[primary]
+        self._p_squares = self._p_a * self._p_a + self._p_b * self._p_b + self._p_h * self._p_h
+        self._p_two_ab = 2.0 * self._p_a * self._p_b
+        self._p_side = np.array([geometries[c]._side for c in primary], dtype=float)
+        self._p_psi0 = self._psi0[primary]
+        self._p_mid = np.array([geometries[c]._theta_mid for c in primary], dtype=float)
         self.single_cylinders = np.array(
             [c for c in range(len(specs)) if self.cylinders.joint_index[c] not in self.module_cylinders]
         )
@@ -153,10 +161,23 @@ class CylinderMapping:
         """
         cs = self.cylinders
         lengths = np.asarray(extension, dtype=float) + cs.retracted_length
-        position = cs.joint_positions(lengths)
-        arms = cs.moment_arms(position)
+        position = self.joint_positions(lengths)
+        _, arms = self.lengths_and_moment_arms(position)
         primary = cs.primary_cylinder
         joint_velocity = np.asarray(velocity, dtype=float)[primary] / arms[primary]
         force = self.piston_forces(pressure_a, pressure_b)
-        effort = cs.joint_torques(position, force)
+        effort = np.bincount(cs.joint_index, arms * force, len(self.joint_names))
         return JointFeedback(position, joint_velocity, effort, force)
+
+    def joint_positions(self, lengths: np.ndarray) -> np.ndarray:
+        """Joint positions [rad] from the 30 pin-to-pin lengths [m]: CylinderSet.joint_positions in one pass.
+
+        Raises the geometry's UnreachableError (through CylinderSet) for a length no angle gives.
+        """
+        primary_lengths = lengths[self.cylinders.primary_cylinder]
+        cos_psi = (self._p_squares - np.square(primary_lengths)) / self._p_two_ab
+        if not (np.all(np.isfinite(cos_psi)) and np.all(np.abs(cos_psi) <= 1.0 + 1e-12)):
+            return self.cylinders.joint_positions(lengths)  # raises, naming the cylinder
+        psi = self._p_side * np.arccos(np.clip(cos_psi, -1.0, 1.0))
+        offset = psi - self._p_psi0 - self._p_mid
+        return np.mod(offset + np.pi, 2.0 * np.pi) - np.pi + self._p_mid

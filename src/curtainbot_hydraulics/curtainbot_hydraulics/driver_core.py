@@ -18,7 +18,7 @@ import numpy as np
 
 from curtainbot_hydraulics.bus_layout import BusLayout, build_layout
 from curtainbot_hydraulics.bus_load import ChannelLoad, compute_bus_load
-from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.codec import BatchCodec, Codec
 from curtainbot_hydraulics.cylinder_mapping import CylinderMapping, CylinderSetpoints, JointFeedback
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_state_machine import DriverState, DriverStateMachine, Transition
@@ -91,6 +91,14 @@ class HydraulicsDriverCore:
         self.n_cylinders = n
         self.cylinder_channel = np.array([self.layout.channel_of(i) for i in range(n)])
         self.setpoint_names = [f"PC_Setpoint_{name}" for name in robot.cylinder_names]
+        # The 30 set-point frames are encoded, and the 30 feedback frames decoded, in one numpy pass each.
+        self.setpoint_codec = BatchCodec(codec, self.setpoint_names)
+        self.feedback_codec = BatchCodec(codec, [f"MC_Feedback_{name}" for name in robot.cylinder_names])
+        self.setpoint_counter = np.full(n, -1, dtype=np.int64)  # last counter sent, per cylinder
+        self._setpoint_channels = self.cylinder_channel.tolist()
+        self._setpoint_ids = self.setpoint_codec.frame_ids.tolist()
+        self.feedback_version = 0  # counts feedback updates (joint_feedback is cached on it)
+        self._joint_feedback_cache: tuple[int, JointFeedback | None] | None = None
         self.joint_index = {name: j for j, name in enumerate(robot.joint_names)}
         self.mode = SetpointMode[config.force_mode]
         # Feedback, per cylinder.
@@ -177,6 +185,91 @@ class HydraulicsDriverCore:
         else:
             stats["unexpected"] += 1  # a PC frame from another sender
 
+    def handle_frames(self, frames: Sequence[tuple[int, int, bytes]], now: float) -> None:
+        """`handle_frame` for each (channel, frame ID, data) in order, with the feedback frames batched.
+
+        A run of consecutive well-formed feedback frames with no cylinder twice is decoded and
+        applied in one numpy pass, with faults raised in frame order: the same result as
+        handling the frames one by one. A run with a checksum error goes frame by frame.
+        """
+        run: list[tuple[int, int, bytes]] = []
+        seen: set[int] = set()
+        low, high, size = FEEDBACK_BASE_ID, FEEDBACK_BASE_ID + self.n_cylinders, self.feedback_codec.length
+        for frame in frames:
+            frame_id = frame[1]
+            if low <= frame_id < high and len(frame[2]) == size:
+                if frame_id in seen:
+                    self._handle_feedback_run(run, now)
+                    run, seen = [], set()
+                run.append(frame)
+                seen.add(frame_id)
+                continue
+            if run:
+                self._handle_feedback_run(run, now)
+                run, seen = [], set()
+            self.handle_frame(frame[0], frame_id, frame[2], now)
+        if run:
+            self._handle_feedback_run(run, now)
+
+    def _handle_feedback_run(self, run: list[tuple[int, int, bytes]], now: float) -> None:
+        if len(run) == 1:
+            self.handle_frame(run[0][0], run[0][1], run[0][2], now)
+            return
+        channels = np.array([f[0] for f in run])
+        index = np.array([f[1] for f in run]) - FEEDBACK_BASE_ID
+        valid, s, counters = self.feedback_codec.decode(index, [f[2] for f in run])
+        if not valid.all():
+            for channel, frame_id, data in run:
+                self.handle_frame(channel, frame_id, data, now)
+            return
+        k = len(self.layout.channels)
+        for c, count in enumerate(np.bincount(channels, minlength=k).tolist()):
+            if count:
+                self.channel_stats[c]["rx"] += count
+        own = self.cylinder_channel[index] == channels
+        if not own.all():
+            for c, count in enumerate(np.bincount(channels[~own], minlength=k).tolist()):
+                if count:
+                    self.channel_stats[c]["malformed"] += count  # feedback of a cylinder not on this channel
+        last = self.feedback_counter[index]
+        stale = own & (last == counters)
+        fresh = own & ~stale
+        faults: list[tuple[int, str]] = []
+        if stale.any():
+            stale_axes = index[stale]
+            self.feedback_repeats[stale_axes] += 1
+            for j in np.flatnonzero(stale & (self.feedback_repeats[index] >= self.config.stale_feedback_frames)):
+                i = int(index[j])
+                faults.append(
+                    (
+                        int(j),
+                        f"stale feedback from {self.robot.cylinder_names[i]}: counter stuck at {int(counters[j])} "
+                        f"for {self.feedback_repeats[i]} frames",
+                    )
+                )
+        if fresh.any():
+            counted = fresh & (last >= 0)
+            if counted.any():
+                lost = (counters[counted] - last[counted] - 1) % COUNTER_MODULO
+                for c, count in enumerate(np.bincount(channels[counted], lost, minlength=k).tolist()):
+                    self.channel_stats[c]["lost_frames"] += int(count)
+            axes = index[fresh]
+            self.feedback_counter[axes] = counters[fresh]
+            self.feedback_repeats[axes] = 0
+            self.feedback_time[axes] = now
+            self.extension[axes] = s["position"][fresh]
+            self.velocity[axes] = s["velocity"][fresh]
+            self.pressure_a[axes] = s["pressure_a"][fresh]
+            self.pressure_b[axes] = s["pressure_b"][fresh]
+            states = s["axis_state"].astype(int)
+            self.axis_state[axes] = states[fresh]
+            self.feedback_version += 1
+            if now > self.reset_grace_until:
+                for j in np.flatnonzero(fresh & (states == AxisState.FAULT)):
+                    faults.append((int(j), f"axes in FAULT on {self.layout.channels[int(channels[j])].name}"))
+        for _, reason in sorted(faults, key=lambda item: item[0]):
+            self._fault(reason, now)
+
     def _handle_feedback(self, channel: int, i: int, s: dict[str, float], counter: int, now: float) -> None:
         if self.cylinder_channel[i] != channel:
             self.channel_stats[channel]["malformed"] += 1  # feedback of a cylinder that is not on this channel
@@ -200,6 +293,7 @@ class HydraulicsDriverCore:
         self.velocity[i] = s["velocity"]
         self.pressure_a[i] = s["pressure_a"]
         self.pressure_b[i] = s["pressure_b"]
+        self.feedback_version += 1
         state = int(s["axis_state"])
         self.axis_state[i] = state
         if state == AxisState.FAULT and now > self.reset_grace_until:
@@ -422,12 +516,15 @@ class HydraulicsDriverCore:
         self.tokens -= 1.0
         self.pending = False
         sp = self.latest
-        mode = float(self.mode)
-        channels = self.cylinder_channel.tolist()
+        counters = (self.setpoint_counter + 1) % COUNTER_MODULO
+        payloads = self.setpoint_codec.encode(
+            {"position": sp.extension, "velocity": sp.velocity, "force": sp.force, "mode": float(self.mode)}, counters
+        )
+        self.setpoint_counter = counters
         frames = [
-            self._encode(channels[i], name, {"position": x, "velocity": v, "force": f, "mode": mode})
-            for i, (name, x, v, f) in enumerate(
-                zip(self.setpoint_names, sp.extension.tolist(), sp.velocity.tolist(), sp.force.tolist())
+            OutFrame(channel, frame_id, data, name)
+            for channel, frame_id, data, name in zip(
+                self._setpoint_channels, self._setpoint_ids, payloads, self.setpoint_names
             )
         ]
         self.setpoint_extension[:] = sp.extension
@@ -463,14 +560,21 @@ class HydraulicsDriverCore:
 
     def joint_feedback(self) -> JointFeedback | None:
         """Joint state from the latest feedback, or None until every cylinder has reported."""
-        if not self.has_complete_feedback():
-            return None
-        try:
-            return self.mapping.compute_joint_feedback(self.extension, self.velocity, self.pressure_a, self.pressure_b)
-        except ModelError as error:
-            self.stats["feedback_mapping_errors"] += 1
-            self.last_rejection = f"feedback mapping failed: {error}"
-            return None
+        cache = self._joint_feedback_cache
+        if cache is not None and cache[0] == self.feedback_version:
+            return cache[1]
+        result = None
+        if self.has_complete_feedback():
+            try:
+                result = self.mapping.compute_joint_feedback(
+                    self.extension, self.velocity, self.pressure_a, self.pressure_b
+                )
+            except ModelError as error:
+                self.stats["feedback_mapping_errors"] += 1
+                self.last_rejection = f"feedback mapping failed: {error}"
+                return None  # not cached: counted once per call, as before
+        self._joint_feedback_cache = (self.feedback_version, result)
+        return result
 
     def diagnostics(self, now: float) -> list[DiagnosticEntry]:
         m = self.machine

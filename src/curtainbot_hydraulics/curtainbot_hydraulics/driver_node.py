@@ -104,9 +104,7 @@ class HydraulicsDriverNode(Node):
     def control_timer_callback(self) -> None:
         try:
             now = self.steady_clock()
-            for frame in self.buses.drain():
-                if not frame.is_error_frame:
-                    self.core.handle_frame(frame.channel, frame.frame_id, frame.data, now)
+            self.core.handle_frames([f[:3] for f in self.buses.drain() if not f.is_error_frame], now)
             failed, reopened = self.buses.poll(now)
             for channel, reason in failed:
                 if self.core.bus_down[channel] is None:

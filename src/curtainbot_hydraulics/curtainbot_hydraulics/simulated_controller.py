@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from curtainbot_hydraulics.bus_layout import BusLayout
-from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.codec import BatchCodec, Codec
 from curtainbot_hydraulics.exceptions import CodecError
 from curtainbot_hydraulics.protocol import (
     CONTROLLER_AXIS,
@@ -130,6 +130,12 @@ class SimulatedMotionController:
         self._delayed: deque[tuple[float, Frame]] = deque()
         self._rng = np.random.default_rng(seed)
         self._feedback_names = [f"MC_Feedback_{name}" for name in self.names]
+        # Feedback encoded, and set-points decoded, one numpy pass per channel / batch.
+        self._feedback_codec = BatchCodec(codec, self._feedback_names)
+        self._setpoint_codec = BatchCodec(codec, [f"PC_Setpoint_{name}" for name in self.names])
+        self._feedback_counter = np.zeros(n, dtype=np.int64)
+        self._axes = [np.flatnonzero(self.channel_of == k) for k in range(len(layout.channels))]
+        self._supply = float(np.clip(robot.cylinders[0].supply_pressure, 0.0, 5.115e7)) if n else 0.0
 
     # Mechanical coupling -------------------------------------------------------------------
     @property
@@ -189,6 +195,61 @@ class SimulatedMotionController:
         else:
             self.stats["unexpected"] += 1
 
+    def receive_frames(self, frames) -> None:
+        """`receive` for each (channel, frame ID, data) in order, with runs of set-points batched.
+
+        A run of consecutive set-point frames with no cylinder twice is decoded and applied
+        in one numpy pass (the same result as one by one); anything else goes to `receive`.
+        """
+        run: list = []
+        seen: set[int] = set()
+        low, high, size = SETPOINT_BASE_ID, SETPOINT_BASE_ID + self.n, self._setpoint_codec.length
+        for frame in frames:
+            frame_id = frame[1]
+            if low <= frame_id < high and len(frame[2]) == size:
+                if frame_id in seen:
+                    self._receive_setpoints(run)
+                    run, seen = [], set()
+                run.append(frame)
+                seen.add(frame_id)
+                continue
+            if run:
+                self._receive_setpoints(run)
+                run, seen = [], set()
+            self.receive(frame[0], frame_id, frame[2])
+        if run:
+            self._receive_setpoints(run)
+
+    def _receive_setpoints(self, run: list) -> None:
+        channels = np.array([f[0] for f in run])
+        if self.faults.bus_off:
+            keep = np.array([not self._affected(int(c)) for c in channels])
+            run = [f for f, k in zip(run, keep, strict=True) if k]
+            channels = channels[keep]
+            if not run:
+                return
+        index = np.array([f[1] for f in run]) - SETPOINT_BASE_ID
+        valid, s, _ = self._setpoint_codec.decode(index, [f[2] for f in run])
+        mode = s["mode"].astype(int)
+        known = np.isin(mode, [m.value for m in SetpointMode])
+        if not (valid.all() and known.all()):
+            for channel, frame_id, data in run:
+                self.receive(channel, frame_id, data)
+            return
+        own = self.channel_of[index] == channels
+        self.stats["rx_errors"] += int(np.count_nonzero(~own))
+        axes = index[own]
+        self.last_setpoint[axes] = self.time
+        self.stats["setpoints"] += len(axes)
+        active = own & (self.state[index] == AxisState.ACTIVE)
+        if active.any():
+            axes = index[active]
+            force, mode = s["force"][active], mode[active]
+            self.target_extension[axes] = s["position"][active]
+            self.target_velocity[axes] = s["velocity"][active]
+            self.force_ff[axes] = np.where(mode == SetpointMode.POSITION_FORCE_FF, force, math.nan)
+            self.force_limit[axes] = np.where(mode == SetpointMode.POSITION_FORCE_LIMIT, np.abs(force), math.inf)
+
     # Step ----------------------------------------------------------------------------------
     def advance(self, dt: float) -> list[Frame]:
         """Run the controllers and the hydraulics for dt [s]; return the frames they send."""
@@ -225,7 +286,7 @@ class SimulatedMotionController:
     def _update_states(self) -> None:
         t = self.timing
         for k, ch in enumerate(self.channels):
-            axes = np.flatnonzero(self.channel_of == k)
+            axes = self._axes[k]
             if self.time >= t.boot_time:
                 booting = axes[self.state[axes] == AxisState.INIT]
                 self.state[booting] = AxisState.DISABLED
@@ -241,24 +302,30 @@ class SimulatedMotionController:
                 self._queue_emcy(k, CONTROLLER_AXIS, FaultCode.PC_HEARTBEAT_LOST, AxisState.FAULT)
             if ch.pc_lost:
                 continue
-            for i in axes:
-                state = self.state[i]
-                if ch.command == DeviceCommand.DISABLE and state in (AxisState.HOLD, AxisState.ACTIVE):
-                    self.state[i] = AxisState.DISABLED
-                elif ch.command in (DeviceCommand.HOLD, DeviceCommand.ACTIVE) and state == AxisState.DISABLED:
-                    self._enter_hold(int(i))  # ACTIVE is reached through HOLD only
-                elif ch.command == DeviceCommand.HOLD and state == AxisState.ACTIVE:
-                    self._enter_hold(int(i))
-                elif ch.command == DeviceCommand.ACTIVE and state == AxisState.HOLD:
-                    self.state[i] = AxisState.ACTIVE
-                    self.target_extension[i] = self.hold_extension[i]
-                    self.target_velocity[i] = 0.0
-                    self.last_setpoint[i] = self.time
-                elif state == AxisState.ACTIVE and self.time - self.last_setpoint[i] > t.setpoint_timeout:
-                    self._enter_hold(int(i))
-                    self.stats["setpoint_timeouts"] += 1
+            # Per axis, one transition (as a loop over the axes would take them), all axes at once.
+            state = self.state[axes]
+            command = ch.command
+            active = state == AxisState.ACTIVE
+            if command == DeviceCommand.DISABLE:
+                self.state[axes[(state == AxisState.HOLD) | active]] = AxisState.DISABLED
+                continue
+            if command in (DeviceCommand.HOLD, DeviceCommand.ACTIVE):
+                self._enter_hold(axes[state == AxisState.DISABLED])  # ACTIVE is reached through HOLD only
+            if command == DeviceCommand.HOLD:
+                self._enter_hold(axes[active])
+                continue
+            if command == DeviceCommand.ACTIVE:
+                activated = axes[state == AxisState.HOLD]
+                self.state[activated] = AxisState.ACTIVE
+                self.target_extension[activated] = self.hold_extension[activated]
+                self.target_velocity[activated] = 0.0
+                self.last_setpoint[activated] = self.time
+            timed_out = axes[active & (self.time - self.last_setpoint[axes] > t.setpoint_timeout)]
+            if timed_out.size:
+                self._enter_hold(timed_out)
+                self.stats["setpoint_timeouts"] += int(timed_out.size)
 
-    def _enter_hold(self, i: int) -> None:
+    def _enter_hold(self, i: int | np.ndarray) -> None:
         self.state[i] = AxisState.HOLD
         self.hold_extension[i] = self.extension[i]
 
@@ -303,7 +370,7 @@ class SimulatedMotionController:
         ch = self.channels[k]
         t = self.timing
         frames: list[Frame] = []
-        axes = np.flatnonzero(self.channel_of == k)
+        axes = self._axes[k]
         if ch.emcy_queue and self.time >= ch.next_emcy:
             axis, code, state = ch.emcy_queue.popleft()
             frames.append(
@@ -313,17 +380,20 @@ class SimulatedMotionController:
         if self.time >= ch.next_heartbeat:
             ch.next_heartbeat = max(ch.next_heartbeat + t.heartbeat_period, self.time)
             if not (self.faults.heartbeat_loss and self._affected(k)):
-                supply = float(np.clip(self.robot.cylinders[0].supply_pressure, 0.0, 5.115e7))
                 frames.append(
                     self._encode(
                         k,
                         "MC_Heartbeat",
-                        {"mc_state": float(np.min(self.state[axes])), "channel": k % 8, "supply_pressure": supply},
+                        {
+                            "mc_state": float(np.min(self.state[axes])),
+                            "channel": k % 8,
+                            "supply_pressure": self._supply,
+                        },
                     )
                 )
         if self.time >= ch.next_feedback:
             ch.next_feedback = max(ch.next_feedback + 1.0 / t.feedback_rate, self.time)
-            frames += [self._feedback_frame(k, int(i)) for i in axes]
+            frames += self._feedback_frames(k, axes)
         if self.time >= ch.next_diag and axes.size:
             ch.next_diag = max(ch.next_diag + t.diag_period, self.time)
             i = int(axes[ch.diag_cursor % axes.size])
@@ -342,6 +412,27 @@ class SimulatedMotionController:
             )
         return frames
 
+    def _feedback_frames(self, k: int, axes: np.ndarray) -> list[Frame]:
+        """The feedback frames of channel k's axes, encoded in one pass (as `_feedback_frame` each)."""
+        if axes.size == 0:
+            return []
+        pa_max = 2e4 * 2047
+        values = {
+            "position": np.clip(self.extension[axes], 0.0, 0.65535),
+            "velocity": np.clip(self.velocity[axes], -0.4096, 0.4092),
+            "pressure_a": np.clip(self.servo.pressure_a[axes], 0.0, pa_max),
+            "pressure_b": np.clip(self.servo.pressure_b[axes], 0.0, pa_max),
+            "axis_state": self.state[axes],
+        }
+        affected = self._affected(k)
+        if not (self.faults.freeze_feedback_counter and affected):
+            self._feedback_counter[axes] = (self._feedback_counter[axes] + 1) % COUNTER_MODULO
+        payloads = self._feedback_codec.encode(values, self._feedback_counter[axes], axes)
+        if self.faults.corrupt_checksum and affected:
+            payloads = [data[:-1] + bytes(((data[-1] ^ 0x5A),)) for data in payloads]
+        ids = self._feedback_codec.frame_ids[axes].tolist()
+        return [(k, frame_id, data) for frame_id, data in zip(ids, payloads, strict=True)]
+
     def _feedback_frame(self, k: int, i: int) -> Frame:
         pa_max = 2e4 * 2047
         values = {
@@ -351,8 +442,11 @@ class SimulatedMotionController:
             "pressure_b": float(np.clip(self.servo.pressure_b[i], 0.0, pa_max)),
             "axis_state": int(self.state[i]),
         }
-        freeze = self.faults.freeze_feedback_counter and self._affected(k)
-        channel, frame_id, data = self._encode(k, self._feedback_names[i], values, freeze=freeze)
+        if not (self.faults.freeze_feedback_counter and self._affected(k)):
+            self._feedback_counter[i] = (self._feedback_counter[i] + 1) % COUNTER_MODULO
+        channel = k
+        frame_id = self.codec.frame_id(self._feedback_names[i])
+        data = self.codec.encode(self._feedback_names[i], values, int(self._feedback_counter[i]))
         if self.faults.corrupt_checksum and self._affected(k):
             data = data[:-1] + bytes(((data[-1] ^ 0x5A),))
         return channel, frame_id, data

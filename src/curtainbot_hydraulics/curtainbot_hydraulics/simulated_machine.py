@@ -9,6 +9,7 @@ controller's feedback rate.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rclpy
@@ -16,7 +17,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from curtainbot_hydraulics.bus_layout import build_layout
-from curtainbot_hydraulics.can_bus import CanBusSet
+from curtainbot_hydraulics.can_bus import CanBusSet, ReceivedFrame
 from curtainbot_hydraulics.can_database import default_database_path
 from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig
@@ -46,8 +47,12 @@ class SimulatedMachineNode(Node):
         config: DriverConfig | None = None,
         timing: ControllerTiming | None = None,
         load_force: float | np.ndarray = 0.0,
+        tap: Callable[[bool, ReceivedFrame | tuple[int, int, bytes]], None] | None = None,
     ) -> None:
+        """tap(received, frame): sees every frame the machine receives (True, a ReceivedFrame with
+        python-can's timestamp) and sends (False, (channel, frame ID, data)), e.g. for a benchmark."""
         super().__init__(node_name, context=context)
+        self.tap = tap
         self.config = config or DriverConfig()
         robot = load_robot_config(self.config.robot_config or default_config_path())
         codec = Codec.from_file(self.config.dbc_file or default_database_path())
@@ -64,6 +69,7 @@ class SimulatedMachineNode(Node):
             self.config.data_bitrate,
             0.05,
             1.0,
+            threaded=False,  # polled by the step timer: no receive threads next to the driver's
         )
         failures = self.buses.open(0.0)
         if failures:
@@ -80,13 +86,19 @@ class SimulatedMachineNode(Node):
         self.last_step = now
         if dt <= 0.0:
             return
-        for frame in self.buses.drain():
-            self.controller.receive(frame.channel, frame.frame_id, frame.data)
-        for channel, frame_id, data in self.controller.advance(dt):
+        received = self.buses.drain()
+        self.controller.receive_frames([f[:3] for f in received if not f.is_error_frame])
+        sent = self.controller.advance(dt)
+        for channel, frame_id, data in sent:
             try:
                 self.buses.send(channel, frame_id, data)
             except BusError as error:
                 self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        if self.tap is not None:
+            for frame in received:
+                self.tap(True, frame)
+            for frame in sent:
+                self.tap(False, frame)
 
     def destroy_node(self) -> None:
         self.buses.close()

@@ -52,16 +52,15 @@ class ClosedLoop:
     def deliver(self, frames) -> None:
         for frame in frames:
             self.sent.append((self.t, frame))
-            if self.link_up:
-                self.sim.receive(frame.channel, frame.frame_id, frame.data)
+        if self.link_up:  # the batched path, as the simulated machine node takes them
+            self.sim.receive_frames([(f.channel, f.frame_id, f.data) for f in frames])
 
     def run(self, duration: float, until: Callable[[], bool] | None = None) -> bool:
         for _ in range(round(duration / self.dt)):
             if self.command is not None:
                 names, q, qd, tau = self.command(self.t)
                 self.deliver(self.core.handle_command(names, q, qd, tau, self.t))
-            for channel, frame_id, data in self.sim.advance(self.dt):
-                self.core.handle_frame(channel, frame_id, data, self.t)
+            self.core.handle_frames(self.sim.advance(self.dt), self.t)  # batched, as the node does
             self.deliver(self.core.tick(self.t))
             self.t += self.dt
             if until is not None and until():
