@@ -1,14 +1,16 @@
 """Benchmark (not a test): command-to-frame latency of hydraulics_driver and the bus-load table.
 
-Runs the driver and the simulated machine in one executor on the virtual bus, publishes
-joint_commands at the set-point rate, and measures in the driver the time from a
-joint_commands message received to its last CAN frame sent (median, p99), plus the end-to-
-end time from publishing to the last frame seen by a sniffer on the bus. The reference is
+Runs the driver and the simulated machine in one executor on the virtual bus (as
+`hydraulics_sim` does), publishes joint_commands at the set-point rate from a separate
+process (as the WBC does; `--publisher executor`: from a node in the same executor), and
+measures in the driver the time from a joint_commands message received to its last CAN
+frame sent (median, p99), plus the end-to-end time from publishing (the message's stamp)
+to its last frame sent. The reference is
 the set-point period of the same run (the target: p99 under one period). Then the bus load
 per channel of the default layout (worst case from the database, typical from the frames
 actually sent in this run), and of the alternative layouts for comparison.
 
-    python bench/hydraulics_latency.py [--seconds 5] [--output bench/results/hydraulics.json]
+    python bench/hydraulics_latency.py [--seconds 5] [--publisher process|executor] [--output ...]
 """
 
 from __future__ import annotations
@@ -16,6 +18,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -30,26 +35,70 @@ from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 from curtainbot_hydraulics.simulated_controller import ControllerTiming
 from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
+from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import JointCommand
 
 RESULTS = Path(__file__).resolve().parent / "results" / "hydraulics.json"
 
 
 class Sniffer:
-    """Sees the bus through the simulated machine's tap: every frame it receives (the driver's,
-    with python-can's send timestamp) and sends. A third virtual bus per channel with a Notifier
-    would cost every frame another copy and every channel another thread: measurement overhead
-    that the deployed process does not have."""
+    """The latest payload per frame ID, seen through the simulated machine's tap (every frame it
+    receives and sends). A third virtual bus per channel with a Notifier would cost every frame
+    another copy and every channel another thread: measurement overhead that the deployed
+    process does not have."""
 
     def __init__(self) -> None:
-        self.last_setpoint_time = 0.0  # [s] time.time() of the latest set-point frame
         self.payloads: dict[int, bytes] = {}
 
     def __call__(self, received: bool, frame) -> None:
-        frame_id, data = frame[1], frame[2]
-        self.payloads[frame_id] = data
-        if received and 0x200 <= frame_id < 0x280:
-            self.last_setpoint_time = frame.timestamp
+        self.payloads[frame[1]] = frame[2]
+
+
+class BenchDriver(HydraulicsDriverNode):
+    """The driver, recording for every command that released frames: now - its stamp (publish to sent)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.end_to_end: list[float] = []
+
+    def joint_commands_callback(self, msg: JointCommand) -> None:
+        before = len(self.latencies)
+        super().joint_commands_callback(msg)
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if stamp and len(self.latencies) > before:
+            self.end_to_end.append(time.time() - stamp)
+
+
+def command_message(names, q: np.ndarray) -> JointCommand:
+    msg = JointCommand()
+    now = time.time()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(now), int((now % 1.0) * 1e9)
+    msg.name = list(names)
+    msg.position = (q + 0.01 * np.sin(time.monotonic())).tolist()
+    msg.velocity = [0.0] * len(names)
+    msg.effort = [0.0] * len(names)
+    return msg
+
+
+def publisher_process(rate: float, seconds: float) -> None:
+    """`--publish-only`: joint_commands at `rate` around the middle of every joint's range, for `seconds`."""
+    robot = load_robot_config(default_config_path())
+    q = np.array([0.5 * (j.lower + j.upper) for j in robot.joints])  # the simulated machine starts here
+    rclpy.init()
+    node = rclpy.create_node("bench_command_publisher")
+    publisher = node.create_publisher(JointCommand, "joint_commands", 10)
+    node.create_timer(1.0 / rate, lambda: publisher.publish(command_message(robot.joint_names, q)))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    deadline = time.monotonic() + seconds
+    try:
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass  # stopped by the benchmark (SIGINT)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def spin_for(executor: SingleThreadedExecutor, seconds: float, until=None) -> None:
@@ -62,7 +111,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--output", type=Path, default=RESULTS)
+    parser.add_argument("--publisher", choices=("process", "executor"), default="process")
+    parser.add_argument("--publish-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.publish_only:
+        publisher_process(DriverConfig().setpoint_rate, args.seconds)
+        return
 
     defaults = DriverConfig()
     channels = tuple(f"bench_{name}" for name in ("legs_left", "legs_right", "arm"))
@@ -70,41 +124,35 @@ def main() -> None:
     rclpy.init(context=context)
     sniffer = Sniffer()
     nodes = []
+    child = None
     try:
         # Supervision timeouts with room for a shared, loaded machine; the latency is what is measured.
         timing = ControllerTiming(pc_heartbeat_timeout=0.3, setpoint_timeout=0.15)
         sim = SimulatedMachineNode(context=context, config=DriverConfig(channels=channels), timing=timing, tap=sniffer)
         overrides = {"channels": list(channels), "heartbeat_timeout": 0.3, "feedback_timeout": 0.3}
-        driver = HydraulicsDriverNode(context=context, parameter_overrides=overrides)
-        probe = rclpy.create_node("bench_probe", context=context)
-        nodes = [sim, driver, probe]
-        # One executor for the driver, the simulated machine and the publisher: python-can's virtual
-        # bus is in-process, and a second Python thread would only contend for the GIL.
+        driver = BenchDriver(context=context, parameter_overrides=overrides)
+        nodes = [sim, driver]
+        if args.publisher == "executor":
+            probe = rclpy.create_node("bench_probe", context=context)
+            nodes.append(probe)
+        # One executor for the driver and the simulated machine (python-can's virtual bus is in-process).
         executor = SingleThreadedExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
         spin_for(executor, 3.0, driver.core.has_complete_feedback)
         q = driver.core.joint_feedback().position
-        publisher = probe.create_publisher(JointCommand, "joint_commands", 10)
-        end_to_end: list[float] = []
-        published = {"t": 0.0, "last_seen": 0.0}
-
-        def publish() -> None:
-            seen = sniffer.last_setpoint_time
-            if published["t"] and seen > published["t"] and seen != published["last_seen"]:
-                end_to_end.append(seen - published["t"])
-                published["last_seen"] = seen
-            msg = JointCommand()
-            msg.name = list(driver.core.robot.joint_names)
-            msg.position = (q + 0.01 * np.sin(time.monotonic())).tolist()
-            msg.velocity = [0.0] * 24
-            msg.effort = [0.0] * 24
-            published["t"] = time.time()
-            publisher.publish(msg)
-
-        probe.create_timer(1.0 / defaults.setpoint_rate, publish)
+        end_to_end = driver.end_to_end
+        if args.publisher == "executor":
+            publisher = probe.create_publisher(JointCommand, "joint_commands", 10)
+            names = driver.core.robot.joint_names
+            probe.create_timer(1.0 / defaults.setpoint_rate, lambda: publisher.publish(command_message(names, q)))
+        else:
+            child = subprocess.Popen(
+                [sys.executable, __file__, "--publish-only", "--seconds", str(args.seconds + 30.0)]
+            )
+            spin_for(executor, 10.0, lambda: driver.core.latest is not None)  # discovery, first command
         driver.core.request_enable(time.monotonic())
-        spin_for(executor, 3.0, lambda: driver.core.machine.label == "ENABLED/ACTIVE")
+        spin_for(executor, 10.0, lambda: driver.core.machine.label == "ENABLED/ACTIVE")
         if driver.core.machine.label != "ENABLED/ACTIVE":
             raise SystemExit(f"driver did not become active: {driver.core.machine.label} {driver.core.machine.faults}")
         driver.latencies.clear()
@@ -114,9 +162,16 @@ def main() -> None:
         cycles = driver.core.stats["setpoint_cycles"] - commands_before
         trips = driver.core.stats["watchdog_trips"] - trips_before
         latencies = np.array(driver.latencies) * 1e6
-        e2e = np.array(end_to_end) * 1e6
+        e2e = np.array(end_to_end[-latencies.size :]) * 1e6
         payloads = dict(sniffer.payloads)
     finally:
+        if child is not None:
+            child.send_signal(signal.SIGINT)
+            try:
+                child.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                child.wait()
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.shutdown(context=context)
@@ -127,7 +182,7 @@ def main() -> None:
     median, p99 = float(np.median(latencies)), float(np.percentile(latencies, 99))
     print(
         f"command-to-frame latency over {latencies.size} commands at {defaults.setpoint_rate:.0f} Hz "
-        f"({cycles} set-point cycles in {args.seconds:.0f} s, {trips} watchdog trips)"
+        f"({cycles} set-point cycles in {args.seconds:.0f} s, {trips} watchdog trips; publisher: {args.publisher})"
     )
     print(f"{'':<28} {'median us':>10} {'p99 us':>10} {'p99 / period':>13}")
     print(f"{'reference: set-point period':<28} {period_us:>10.0f} {period_us:>10.0f} {1.0:>13.2f}")
@@ -174,6 +229,7 @@ def main() -> None:
         "latency_p99_us": round(p99, 1),
         "latency_samples": int(latencies.size),
         "setpoint_cycles": int(cycles),
+        "publisher": args.publisher,
         "watchdog_trips": int(trips),
         "setpoint_rate_hz": defaults.setpoint_rate,
         "setpoint_period_us": period_us,

@@ -31,6 +31,32 @@ class ReceivedFrame(NamedTuple):
     is_error_frame: bool = False
 
 
+class _OutgoingMessage(can.Message):
+    """A frame we send. python-can's virtual bus hands every other bus on the channel a
+    `deepcopy` of it; can.Message's own deepcopy goes through the generic copy machinery and
+    the constructor's checks (tens of us per copy, twice per frame). This one copies the
+    already validated fields directly and gives each receiver its own plain can.Message
+    with its own data: the same copy, a few us."""
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo) -> can.Message:
+        copy = can.Message.__new__(can.Message)
+        copy.timestamp = self.timestamp
+        copy.arbitration_id = self.arbitration_id
+        copy.is_extended_id = self.is_extended_id
+        copy.is_remote_frame = self.is_remote_frame
+        copy.is_error_frame = self.is_error_frame
+        copy.channel = self.channel  # a str, an int or None: immutable
+        copy.dlc = self.dlc
+        copy.data = bytearray(self.data)
+        copy.is_fd = self.is_fd
+        copy.is_rx = self.is_rx
+        copy.bitrate_switch = self.bitrate_switch
+        copy.error_state_indicator = self.error_state_indicator
+        return copy
+
+
 class _QueueListener(can.Listener):
     def __init__(self, channel: int, frames: queue.SimpleQueue, owner: CanChannel) -> None:
         self.channel = channel
@@ -142,7 +168,7 @@ class CanChannel:
     def send(self, frame_id: int, data: bytes) -> None:
         if self.bus is None or self.failure is not None:
             raise BusError(f"{self.channel} is down ({self.failure or 'not open'})", self.channel)
-        message = can.Message(
+        message = _OutgoingMessage(
             arbitration_id=frame_id, data=data, is_extended_id=False, is_fd=self.fd, bitrate_switch=self.fd
         )
         try:

@@ -254,13 +254,52 @@ class BatchCodec:
         self.fields = fields
         self.signal_names = codec._signal_names[self.names[0]]
         self.frame_ids = np.array([m.frame_id for m in messages], dtype=np.int64)
-        # The CRC state after the two ID bytes, per frame.
-        crc = np.full(len(names), 0xFF, dtype=np.uint8)
-        for shift in (0, 8):
-            crc = _CRC8_ARRAY[crc ^ ((self.frame_ids >> shift) & 0xFF).astype(np.uint8)]
-        self._id_crc = crc
         self._all = np.arange(len(names))
-        self._choices = {f.name: np.array(sorted(f.choices), dtype=float) for f in fields if f.choices is not None}
+        # The value signals as columns: one numpy pass over (frames x signals) for all of them.
+        self._columns = [f for f in fields if f.name not in PROTOCOL_SIGNALS]
+        self._column_names = [f.name for f in self._columns]
+        cols = self._columns
+        self._low = np.array([f.minimum - f.tolerance for f in cols])
+        self._high = np.array([f.maximum + f.tolerance for f in cols])
+        self._offset = np.array([f.offset for f in cols])
+        self._scale = np.array([f.scale for f in cols])
+        self._raw_min = np.array([f.raw_min for f in cols], dtype=float)
+        self._raw_max = np.array([f.raw_max for f in cols], dtype=float)
+        self._mask = np.array([f.mask for f in cols], dtype=np.int64)
+        self._start = np.array([f.start for f in cols], dtype=np.uint64)
+        self._enumerations = [(j, np.array(sorted(f.choices), dtype=float)) for j, f in enumerate(cols) if f.choices]
+        counter = next(f for f in fields if f.name == "counter")
+        self._counter_start, self._counter_mask = np.uint64(counter.start), np.uint64(counter.mask)
+        # All fields (for decoding), counter included.
+        decoded = [f for f in fields if f.name != "checksum"]
+        self._d_names = [f.name for f in decoded]
+        self._d_start = np.array([f.start for f in decoded], dtype=np.uint64)
+        self._d_mask = np.array([f.mask for f in decoded], dtype=np.uint64)
+        self._d_signed = np.array([f.signed for f in decoded])
+        self._d_raw_max = np.array([f.raw_max for f in decoded], dtype=np.int64)
+        self._d_wrap = np.array([f.mask + 1 for f in decoded], dtype=np.int64)
+        self._d_scale = np.array([f.scale for f in decoded])
+        self._d_offset = np.array([f.offset for f in decoded])
+        self._d_counter = self._d_names.index("counter")
+        # CRC-8 is affine in the message bytes: crc = c(ID) ^ XOR_j P[j, byte_j] for the payload
+        # bytes before the checksum, with c(ID) the contribution of the initial value and the ID.
+        size = self.length - 1
+        self._crc_position = np.array(
+            [[_crc_run(0, bytes([b]) + bytes(size - 1 - j)) for b in range(256)] for j in range(size)],
+            dtype=np.uint8,
+        )
+        self._crc_rows = np.arange(size)
+        self._id_crc = np.array(
+            [_crc_run(0xFF, bytes((i & 0xFF, (i >> 8) & 0xFF)) + bytes(size)) ^ 0xFF for i in self.frame_ids.tolist()],
+            dtype=np.uint8,
+        )
+
+    def _checksums(self, data: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """The checksum byte of each row of `data` (frames x length), as `frame_checksum`."""
+        if self.length == 1:
+            return self._id_crc[index]
+        parts = self._crc_position[self._crc_rows, data[:, : self.length - 1]]
+        return np.bitwise_xor.reduce(parts, axis=1) ^ self._id_crc[index]
 
     def encode(self, values: Mapping[str, np.ndarray | float], counters: np.ndarray, index=None) -> list[bytes]:
         """The payloads of frames `index` (default: all) with signal arrays `values` and `counters`."""
@@ -271,32 +310,31 @@ class BatchCodec:
                 f"{self.names[0]}: signals {sorted(values)} given, expected {sorted(self.signal_names)}",
                 frame=self.names[0],
             )
-        word = np.zeros(n, dtype=np.uint64)
-        for f in self.fields:
-            if f.name == "checksum":
-                continue
-            if f.name == "counter":
-                raw = np.asarray(counters, dtype=np.int64) % COUNTER_MODULO
-            else:
-                try:
-                    value = np.broadcast_to(np.asarray(values[f.name], dtype=float), (n,))
-                except (TypeError, ValueError):
-                    raise CodecError(f"{self.names[0]}.{f.name}: not numbers", frame=self.names[0]) from None
-                ok = (value >= f.minimum - f.tolerance) & (value <= f.maximum + f.tolerance)  # False for NaN
-                choices = self._choices.get(f.name)
-                if choices is not None:
-                    ok &= np.isin(value, choices)
-                if not ok.all():
-                    j = int(np.flatnonzero(~ok)[0])
-                    low, high = (f.minimum, f.maximum) if f.choices is None else (min(f.choices), max(f.choices))
-                    raise SignalRangeError(self.names[index[j]], f.name, float(value[j]), low, high)
-                raw = np.clip(np.rint((value - f.offset) / f.scale), f.raw_min, f.raw_max).astype(np.int64)
-            word |= (raw & f.mask).astype(np.uint64) << np.uint64(f.start)
+        try:
+            table = np.empty((n, len(self._columns)))
+            for j, name in enumerate(self._column_names):
+                table[:, j] = values[name]
+        except (TypeError, ValueError):
+            raise CodecError(f"{self.names[0]}: signal values are not numbers", frame=self.names[0]) from None
+        ok = (table >= self._low) & (table <= self._high)  # False for NaN
+        for j, choices in self._enumerations:
+            ok[:, j] &= (table[:, j, None] == choices).any(axis=1)
+        if not ok.all():
+            # The first bad value in frame order, reported as Codec.encode does (range, then enumeration).
+            row, j = (int(v[0]) for v in np.nonzero(~ok))
+            f, value = self._columns[j], float(table[row, j])
+            low, high = f.minimum, f.maximum
+            if f.choices is not None and f.minimum - f.tolerance <= value <= f.maximum + f.tolerance:
+                low, high = min(f.choices), max(f.choices)
+            raise SignalRangeError(self.names[index[row]], f.name, value, low, high)
+        raw = np.clip(np.rint((table - self._offset) / self._scale), self._raw_min, self._raw_max).astype(np.int64)
+        fields = (raw & self._mask).astype(np.uint64) << self._start
+        word = np.bitwise_or.reduce(fields, axis=1)
+        word |= (np.asarray(counters, dtype=np.uint64) % np.uint64(COUNTER_MODULO) & self._counter_mask) << (
+            self._counter_start
+        )
         data = word.astype("<u8").view(np.uint8).reshape(n, 8)[:, : self.length].copy()
-        crc = self._id_crc[index]
-        for column in range(self.length - 1):
-            crc = _CRC8_ARRAY[crc ^ data[:, column]]
-        data[:, -1] = crc ^ 0xFF
+        data[:, -1] = self._checksums(data, index)
         buffer = data.tobytes()
         size = self.length
         return [buffer[k * size : (k + 1) * size] for k in range(n)]
@@ -310,21 +348,22 @@ class BatchCodec:
         index = np.asarray(index)
         n = len(index)
         data = np.frombuffer(b"".join(payloads), dtype=np.uint8).reshape(n, self.length)
-        crc = self._id_crc[index]
-        for column in range(self.length - 1):
-            crc = _CRC8_ARRAY[crc ^ data[:, column]]
-        valid = data[:, -1] == (crc ^ 0xFF)
-        padded = np.zeros((n, 8), dtype=np.uint8)
-        padded[:, : self.length] = data
-        word = padded.view("<u8").ravel()
-        signals: dict[str, np.ndarray] = {}
-        counters = np.zeros(n, dtype=np.int64)
-        for f in self.fields:
-            raw = ((word >> np.uint64(f.start)) & np.uint64(f.mask)).astype(np.int64)
-            if f.signed:
-                raw = np.where(raw > f.raw_max, raw - (f.mask + 1), raw)
-            if f.name == "counter":
-                counters = raw
-            elif f.name != "checksum":
-                signals[f.name] = raw * f.scale + f.offset
-        return valid, signals, counters
+        valid = data[:, -1] == self._checksums(data, index)
+        if self.length == 8:
+            word = data.view("<u8").ravel()
+        else:
+            padded = np.zeros((n, 8), dtype=np.uint8)
+            padded[:, : self.length] = data
+            word = padded.view("<u8").ravel()
+        raw = ((word[:, None] >> self._d_start) & self._d_mask).astype(np.int64)
+        raw = np.where(self._d_signed & (raw > self._d_raw_max), raw - self._d_wrap, raw)
+        physical = raw * self._d_scale + self._d_offset
+        signals = {name: physical[:, j] for j, name in enumerate(self._d_names) if j != self._d_counter}
+        return valid, signals, raw[:, self._d_counter]
+
+
+def _crc_run(crc: int, data: bytes) -> int:
+    """The CRC-8 register after `data` from `crc` (no final XOR)."""
+    for byte in data:
+        crc = _CRC8_TABLE[crc ^ byte]
+    return crc

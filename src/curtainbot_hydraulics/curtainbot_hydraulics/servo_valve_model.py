@@ -18,6 +18,7 @@ load: the output is the piston force F = p_A A_A - p_B A_B that the plant must a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,7 @@ class ServoValveModel:
         drop = np.sqrt(self.supply - no_load_a)
         self.gain_a = self.area_a * self.max_velocity / drop
         self.gain_b = self.area_b * self.max_velocity / drop
+        self._relief = 1.05 * self.supply
         n = len(specs)
         self.spool = np.zeros(n)  # [-1, 1]
         # Neutral pressures: balanced at rest, halfway between supply and tank on the A side.
@@ -87,46 +89,62 @@ class ServoValveModel:
         """The spool command of the position loop (0 where the loop is open: valve centred)."""
         error = target_extension - extension
         error = np.where(np.abs(error) <= self.p.deadband, 0.0, error - np.sign(error) * self.p.deadband)
-        velocity_command = np.clip(
-            target_velocity + self.p.position_gain * error, -self.max_velocity, self.max_velocity
+        velocity_command = np.minimum(
+            np.maximum(target_velocity + self.p.position_gain * error, -self.max_velocity), self.max_velocity
         )
         command = velocity_command / self.max_velocity
+        force = self.force
         capacity = np.where(force_ff >= 0.0, self.max_push, self.max_pull)
-        ff = np.nan_to_num(force_ff)
-        command = command + self.p.force_gain * np.where(np.isfinite(force_ff), (ff - self.force) / capacity, 0.0)
+        with_ff = np.isfinite(force_ff)
+        if with_ff.any():  # (all NaN: the term is zero)
+            command = command + self.p.force_gain * np.where(
+                with_ff, (np.where(with_ff, force_ff, 0.0) - force) / capacity, 0.0
+            )
         # Pressure limiting: push the spool back when |F| exceeds the limit.
         limited = np.isfinite(force_limit)
-        excess = np.where(limited, np.abs(self.force) - np.where(limited, force_limit, 0.0), 0.0)
-        command = np.where(excess > 0.0, command - np.sign(self.force) * excess / capacity * 5.0, command)
-        return np.where(closed_loop, np.clip(command, -1.0, 1.0), 0.0)
+        if limited.any():  # (none limited: nothing to push back)
+            excess = np.where(limited, np.abs(force) - np.where(limited, force_limit, 0.0), 0.0)
+            command = np.where(excess > 0.0, command - np.sign(force) * excess / capacity * 5.0, command)
+        return np.where(closed_loop, np.minimum(np.maximum(command, -1.0), 1.0), 0.0)
 
     def step(self, dt: float, spool_command: np.ndarray, extension: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Advance spools and pressures by dt [s] at the measured extension [m] / velocity [m/s]; return F [N]."""
         p = self.p
-        self.spool += (1.0 - np.exp(-2.0 * np.pi * p.valve_bandwidth * dt)) * (spool_command - self.spool)
+        self.spool += (1.0 - math.exp(-2.0 * math.pi * p.valve_bandwidth * dt)) * (spool_command - self.spool)
         u = self.spool
-        x = np.clip(extension, 0.0, self.stroke)
+        abs_u = np.abs(u)
+        x = np.minimum(np.maximum(extension, 0.0), self.stroke)
         volume_a = p.dead_volume + self.area_a * x
         volume_b = p.dead_volume + self.area_b * (self.stroke - x)
         opening = u >= 0.0
         # Chamber A: flow in, and its derivative w.r.t. p_A.
         drop_a = np.where(opening, self.supply - self.pressure_a, self.pressure_a - self.tank)
-        flow_a = self.gain_a * u * self._orifice(drop_a)
-        dflow_a = -self.gain_a * np.abs(u) * self._orifice_slope(drop_a)
+        orifice_a, slope_a = self._orifice_and_slope(drop_a)
+        flow_a = self.gain_a * u * orifice_a
+        dflow_a = -self.gain_a * abs_u * slope_a
         # Chamber B: flow out, and the derivative of (-flow out) w.r.t. p_B.
         drop_b = np.where(opening, self.pressure_b - self.tank, self.supply - self.pressure_b)
-        flow_b = self.gain_b * u * self._orifice(drop_b)
-        dflow_b = -self.gain_b * np.abs(u) * self._orifice_slope(drop_b)
+        orifice_b, slope_b = self._orifice_and_slope(drop_b)
+        flow_b = self.gain_b * u * orifice_b
+        dflow_b = -self.gain_b * abs_u * slope_b
         stiffness_a = p.bulk_modulus / volume_a
         stiffness_b = p.bulk_modulus / volume_b
         rate_a = stiffness_a * (flow_a - self.area_a * velocity)
         rate_b = stiffness_b * (self.area_b * velocity - flow_b)
         self.pressure_a = self.pressure_a + dt * rate_a / (1.0 - dt * stiffness_a * dflow_a)
         self.pressure_b = self.pressure_b + dt * rate_b / (1.0 - dt * stiffness_b * dflow_b)
-        relief = 1.05 * self.supply
-        self.pressure_a = np.clip(self.pressure_a, 0.0, relief)
-        self.pressure_b = np.clip(self.pressure_b, 0.0, relief)
+        relief = self._relief
+        self.pressure_a = np.minimum(np.maximum(self.pressure_a, 0.0), relief)
+        self.pressure_b = np.minimum(np.maximum(self.pressure_b, 0.0), relief)
         return self.force
+
+    def _orifice_and_slope(self, drop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_orifice` and `_orifice_slope` at once (one |drop|, one root)."""
+        lam = self.p.laminar_pressure
+        magnitude = np.abs(drop)
+        total = magnitude + lam
+        root = np.sqrt(total)
+        return drop / root, (0.5 * magnitude + lam) / (total * root)
 
     def _orifice(self, drop: np.ndarray) -> np.ndarray:
         return drop / np.sqrt(np.abs(drop) + self.p.laminar_pressure)
@@ -166,4 +184,4 @@ class RodPlant:
         self.extension = self.extension + dt * self.velocity
         low, high = self.extension <= 0.0, self.extension >= self.stroke
         self.velocity = np.where((low & (self.velocity < 0.0)) | (high & (self.velocity > 0.0)), 0.0, self.velocity)
-        self.extension = np.clip(self.extension, 0.0, self.stroke)
+        self.extension = np.minimum(np.maximum(self.extension, 0.0), self.stroke)

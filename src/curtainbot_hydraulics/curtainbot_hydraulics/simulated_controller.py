@@ -40,6 +40,9 @@ from curtainbot_hydraulics.servo_valve_model import RodPlant, ServoParameters, S
 from curtainbot_model.config import RobotConfig
 
 Frame = tuple[int, int, bytes]  # (channel, frame ID, payload)
+# The feedback signals' ranges (position, velocity, pressure A, pressure B), as _feedback_frame clips them.
+_FEEDBACK_LOW = np.array([[0.0], [-0.4096], [0.0], [0.0]])
+_FEEDBACK_HIGH = np.array([[0.65535], [0.4092], [2e4 * 2047], [2e4 * 2047]])
 
 
 @dataclass
@@ -134,6 +137,8 @@ class SimulatedMotionController:
         self._feedback_codec = BatchCodec(codec, self._feedback_names)
         self._setpoint_codec = BatchCodec(codec, [f"PC_Setpoint_{name}" for name in self.names])
         self._feedback_counter = np.zeros(n, dtype=np.int64)
+        self._feedback_table: np.ndarray | None = None  # clipped feedback values of this advance
+        self._due_feedback: dict[int, list[Frame]] = {}
         self._axes = [np.flatnonzero(self.channel_of == k) for k in range(len(layout.channels))]
         self._supply = float(np.clip(robot.cylinders[0].supply_pressure, 0.0, 5.115e7)) if n else 0.0
 
@@ -231,8 +236,7 @@ class SimulatedMotionController:
         index = np.array([f[1] for f in run]) - SETPOINT_BASE_ID
         valid, s, _ = self._setpoint_codec.decode(index, [f[2] for f in run])
         mode = s["mode"].astype(int)
-        known = np.isin(mode, [m.value for m in SetpointMode])
-        if not (valid.all() and known.all()):
+        if not valid.all():
             for channel, frame_id, data in run:
                 self.receive(channel, frame_id, data)
             return
@@ -265,6 +269,9 @@ class SimulatedMotionController:
                 self.plant.step(self.servo.force, h)
                 self.extension, self.velocity = self.plant.extension, self.plant.velocity
         self.time += dt
+        self._feedback_table = None
+        due = [k for k, ch in enumerate(self.channels) if self.time >= ch.next_feedback]
+        self._due_feedback = self._feedback_batch(due) if due else {}
         for k in range(len(self.layout.channels)):
             frames += self._channel_frames(k)
         return self._apply_faults(frames)
@@ -285,11 +292,10 @@ class SimulatedMotionController:
 
     def _update_states(self) -> None:
         t = self.timing
+        if self.time >= t.boot_time:
+            self.state[self.state == AxisState.INIT] = AxisState.DISABLED
         for k, ch in enumerate(self.channels):
             axes = self._axes[k]
-            if self.time >= t.boot_time:
-                booting = axes[self.state[axes] == AxisState.INIT]
-                self.state[booting] = AxisState.DISABLED
             if (
                 ch.last_pc_heartbeat is not None
                 and not ch.pc_lost
@@ -300,30 +306,32 @@ class SimulatedMotionController:
                     if self.state[i] in (AxisState.HOLD, AxisState.ACTIVE, AxisState.DISABLED):
                         self._fault_axis(int(i), FaultCode.PC_HEARTBEAT_LOST, report=False)
                 self._queue_emcy(k, CONTROLLER_AXIS, FaultCode.PC_HEARTBEAT_LOST, AxisState.FAULT)
-            if ch.pc_lost:
-                continue
-            # Per axis, one transition (as a loop over the axes would take them), all axes at once.
-            state = self.state[axes]
-            command = ch.command
-            active = state == AxisState.ACTIVE
-            if command == DeviceCommand.DISABLE:
-                self.state[axes[(state == AxisState.HOLD) | active]] = AxisState.DISABLED
-                continue
-            if command in (DeviceCommand.HOLD, DeviceCommand.ACTIVE):
-                self._enter_hold(axes[state == AxisState.DISABLED])  # ACTIVE is reached through HOLD only
-            if command == DeviceCommand.HOLD:
-                self._enter_hold(axes[active])
-                continue
-            if command == DeviceCommand.ACTIVE:
-                activated = axes[state == AxisState.HOLD]
-                self.state[activated] = AxisState.ACTIVE
-                self.target_extension[activated] = self.hold_extension[activated]
-                self.target_velocity[activated] = 0.0
-                self.last_setpoint[activated] = self.time
-            timed_out = axes[active & (self.time - self.last_setpoint[axes] > t.setpoint_timeout)]
-            if timed_out.size:
-                self._enter_hold(timed_out)
-                self.stats["setpoint_timeouts"] += int(timed_out.size)
+        # Per axis, one transition (as a loop over the axes would take them), all axes at once,
+        # under the command of its channel (none where the PC heartbeat is lost).
+        live = np.array([not ch.pc_lost for ch in self.channels])
+        if not live.any():
+            return
+        command = np.array([ch.command for ch in self.channels])[self.channel_of]
+        on = live[self.channel_of]
+        state = self.state.copy()
+        active = state == AxisState.ACTIVE
+        disable = on & (command == DeviceCommand.DISABLE)
+        hold = on & (command == DeviceCommand.HOLD)
+        activate = on & (command == DeviceCommand.ACTIVE)
+        self.state[disable & ((state == AxisState.HOLD) | active)] = AxisState.DISABLED
+        self._enter_hold(np.flatnonzero((hold | activate) & (state == AxisState.DISABLED)))  # ACTIVE through HOLD only
+        self._enter_hold(np.flatnonzero(hold & active))
+        activated = np.flatnonzero(activate & (state == AxisState.HOLD))
+        if activated.size:
+            self.state[activated] = AxisState.ACTIVE
+            self.target_extension[activated] = self.hold_extension[activated]
+            self.target_velocity[activated] = 0.0
+            self.last_setpoint[activated] = self.time
+        others = on & ~disable & ~hold
+        timed_out = np.flatnonzero(others & active & (self.time - self.last_setpoint > t.setpoint_timeout))
+        if timed_out.size:
+            self._enter_hold(timed_out)
+            self.stats["setpoint_timeouts"] += int(timed_out.size)
 
     def _enter_hold(self, i: int | np.ndarray) -> None:
         self.state[i] = AxisState.HOLD
@@ -393,7 +401,7 @@ class SimulatedMotionController:
                 )
         if self.time >= ch.next_feedback:
             ch.next_feedback = max(ch.next_feedback + 1.0 / t.feedback_rate, self.time)
-            frames += self._feedback_frames(k, axes)
+            frames += self._due_feedback[k]
         if self.time >= ch.next_diag and axes.size:
             ch.next_diag = max(ch.next_diag + t.diag_period, self.time)
             i = int(axes[ch.diag_cursor % axes.size])
@@ -413,25 +421,44 @@ class SimulatedMotionController:
         return frames
 
     def _feedback_frames(self, k: int, axes: np.ndarray) -> list[Frame]:
-        """The feedback frames of channel k's axes, encoded in one pass (as `_feedback_frame` each)."""
-        if axes.size == 0:
-            return []
-        pa_max = 2e4 * 2047
+        """The feedback frames of channel k's axes (as `_feedback_frame` each)."""
+        return self._feedback_batch([k])[k] if axes.size else []
+
+    def _feedback_batch(self, channels: list[int]) -> dict[int, list[Frame]]:
+        """The feedback frames of every axis of `channels`, encoded in one pass, per channel."""
+        if self._feedback_table is None:  # every axis at once, once per advance
+            table = np.stack((self.extension, self.velocity, self.servo.pressure_a, self.servo.pressure_b))
+            self._feedback_table = np.minimum(np.maximum(table, _FEEDBACK_LOW), _FEEDBACK_HIGH)
+        axes = np.concatenate([self._axes[k] for k in channels])
+        if not axes.size:
+            return {k: [] for k in channels}
+        f = self.faults
+        frozen = [k for k in channels if f.freeze_feedback_counter and self._affected(k)]
+        counting = axes if not frozen else axes[~np.isin(self.channel_of[axes], frozen)]
+        self._feedback_counter[counting] = (self._feedback_counter[counting] + 1) % COUNTER_MODULO
+        table = self._feedback_table[:, axes]
         values = {
-            "position": np.clip(self.extension[axes], 0.0, 0.65535),
-            "velocity": np.clip(self.velocity[axes], -0.4096, 0.4092),
-            "pressure_a": np.clip(self.servo.pressure_a[axes], 0.0, pa_max),
-            "pressure_b": np.clip(self.servo.pressure_b[axes], 0.0, pa_max),
+            "position": table[0],
+            "velocity": table[1],
+            "pressure_a": table[2],
+            "pressure_b": table[3],
             "axis_state": self.state[axes],
         }
-        affected = self._affected(k)
-        if not (self.faults.freeze_feedback_counter and affected):
-            self._feedback_counter[axes] = (self._feedback_counter[axes] + 1) % COUNTER_MODULO
         payloads = self._feedback_codec.encode(values, self._feedback_counter[axes], axes)
-        if self.faults.corrupt_checksum and affected:
-            payloads = [data[:-1] + bytes(((data[-1] ^ 0x5A),)) for data in payloads]
         ids = self._feedback_codec.frame_ids[axes].tolist()
-        return [(k, frame_id, data) for frame_id, data in zip(ids, payloads, strict=True)]
+        out: dict[int, list[Frame]] = {}
+        start = 0
+        for k in channels:
+            size = self._axes[k].size
+            frames = [
+                (k, frame_id, data)
+                for frame_id, data in zip(ids[start : start + size], payloads[start : start + size], strict=True)
+            ]
+            if f.corrupt_checksum and self._affected(k):
+                frames = [(c, i, data[:-1] + bytes(((data[-1] ^ 0x5A),))) for c, i, data in frames]
+            out[k] = frames
+            start += size
+        return out
 
     def _feedback_frame(self, k: int, i: int) -> Frame:
         pa_max = 2e4 * 2047

@@ -51,7 +51,9 @@ class SimulatedMachineNode(Node):
     ) -> None:
         """tap(received, frame): sees every frame the machine receives (True, a ReceivedFrame with
         python-can's timestamp) and sends (False, (channel, frame ID, data)), e.g. for a benchmark."""
-        super().__init__(node_name, context=context)
+        # No parameter services: nothing to set at run time, and every service is one more entity
+        # for the executor (shared with the driver) to walk on every wait.
+        super().__init__(node_name, context=context, start_parameter_services=False)
         self.tap = tap
         self.config = config or DriverConfig()
         robot = load_robot_config(self.config.robot_config or default_config_path())

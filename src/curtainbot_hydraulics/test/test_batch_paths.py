@@ -46,7 +46,7 @@ def test_batch_codec_matches_codec_byte_for_byte(codec: Codec, data) -> None:
         reference = codec.decode(codec.frame_id(names[i]), encoded[j])
         assert reference.counter == decoded_counters[j]
         assert {k: signals[k][j] for k in reference.signals} == reference.signals
-    corrupt = [encoded[0][:-1] + bytes((encoded[0][-1] ^ 1,))] + encoded[1:]
+    corrupt = [encoded[0][:-1] + bytes((encoded[0][-1] ^ 1,)), *encoded[1:]]
     assert not batch.decode(index, corrupt)[0][0]
 
 
