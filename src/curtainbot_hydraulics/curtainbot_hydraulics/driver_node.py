@@ -27,7 +27,7 @@ from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig, merge_driver_config, parameter_names
 from curtainbot_hydraulics.driver_core import ERROR, WARN, HydraulicsDriverCore, OutFrame
 from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, HydraulicsError
-from curtainbot_hydraulics.ros_conversions import to_cylinder_states, to_diagnostic_array, to_joint_state
+from curtainbot_hydraulics.ros_conversions import CylinderStatesMessage, to_diagnostic_array, to_joint_state
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import CylinderStates, JointCommand
 
@@ -73,6 +73,7 @@ class HydraulicsDriverNode(Node):
         self.estop_received_at: float | None = None
         self.joint_state_pub = self.create_publisher(JointState, "joint_states", 10)
         self.cylinder_state_pub = self.create_publisher(CylinderStates, "cylinder_states", 10)
+        self.cylinder_states = CylinderStatesMessage(self.core)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 10)
         self.create_service(SetBool, "enable", self.enable_callback)
@@ -125,7 +126,7 @@ class HydraulicsDriverNode(Node):
                 return
             stamp = self.get_clock().now().to_msg()
             self.joint_state_pub.publish(to_joint_state(self.core.robot.joint_names, feedback, stamp))
-            self.cylinder_state_pub.publish(to_cylinder_states(self.core, feedback.cylinder_force, stamp))
+            self.cylinder_state_pub.publish(self.cylinder_states.update(feedback.cylinder_force, stamp))
         except Exception as error:
             self._report_unexpected("publish timer", error)
 

@@ -23,25 +23,52 @@ def to_joint_state(names: Sequence[str], feedback: JointFeedback, stamp) -> Join
     return msg
 
 
+class CylinderStatesMessage:
+    """One CylinderStates message for the 30 cylinders, refilled on every `update`.
+
+    Names and joints are set once; an update writes the numbers of the 30 entries in place
+    (rclpy's publish serializes the message at once, so it can be refilled afterwards):
+    a fraction of the cost of building 30 CylinderState messages every time.
+    """
+
+    def __init__(self, core: HydraulicsDriverCore) -> None:
+        self.core = core
+        self.retracted = core.mapping.cylinders.retracted_length
+        self.msg = CylinderStates()
+        self.msg.cylinders = [CylinderState(name=spec.name, joint=spec.joint) for spec in core.robot.cylinders]
+
+    def update(self, force: np.ndarray, stamp) -> CylinderStates:
+        core, msg = self.core, self.msg
+        msg.header.stamp = stamp
+        rows = zip(
+            msg.cylinders,
+            core.extension.tolist(),
+            (core.extension + self.retracted).tolist(),
+            core.velocity.tolist(),
+            core.pressure_a.tolist(),
+            core.pressure_b.tolist(),
+            np.asarray(force, dtype=float).tolist(),
+            (core.setpoint_extension + self.retracted).tolist(),
+            core.axis_state.tolist(),
+            core.fault_code.tolist(),
+            strict=True,
+        )
+        for state, extension, length, velocity, p_a, p_b, f, setpoint, axis_state, fault_code in rows:
+            state.extension = extension
+            state.length = length
+            state.velocity = velocity
+            state.pressure_a = p_a
+            state.pressure_b = p_b
+            state.force = f
+            state.length_setpoint = setpoint
+            state.state = int(axis_state)
+            state.fault_code = int(fault_code)
+        return msg
+
+
 def to_cylinder_states(core: HydraulicsDriverCore, force: np.ndarray, stamp) -> CylinderStates:
-    msg = CylinderStates()
-    msg.header.stamp = stamp
-    retracted = core.mapping.cylinders.retracted_length
-    for i, spec in enumerate(core.robot.cylinders):
-        state = CylinderState()
-        state.name = spec.name
-        state.joint = spec.joint
-        state.extension = float(core.extension[i])
-        state.length = float(core.extension[i] + retracted[i])
-        state.velocity = float(core.velocity[i])
-        state.pressure_a = float(core.pressure_a[i])
-        state.pressure_b = float(core.pressure_b[i])
-        state.force = float(force[i])
-        state.length_setpoint = float(core.setpoint_extension[i] + retracted[i])
-        state.state = int(core.axis_state[i])
-        state.fault_code = int(core.fault_code[i])
-        msg.cylinders.append(state)
-    return msg
+    """A new CylinderStates message (the node refills one CylinderStatesMessage instead)."""
+    return CylinderStatesMessage(core).update(force, stamp)
 
 
 def to_diagnostic_array(entries: Sequence[DiagnosticEntry], hardware_id: str, stamp) -> DiagnosticArray:

@@ -25,6 +25,8 @@ import numpy as np
 
 from curtainbot_model.config import CylinderSpec
 
+_ROW_SIGN = np.array([[1.0], [-1.0]])  # chamber A flow in, chamber B flow out
+
 
 @dataclass(frozen=True)
 class ServoParameters:
@@ -58,6 +60,12 @@ class ServoValveModel:
         self.gain_a = self.area_a * self.max_velocity / drop
         self.gain_b = self.area_b * self.max_velocity / drop
         self._relief = 1.05 * self.supply
+        # Row-stacked (chamber A, chamber B) constants for `step`.
+        self._gains = np.stack((self.gain_a, self.gain_b))
+        self._neg_gains = -self._gains
+        self._areas = np.stack((self.area_a, self.area_b))
+        self._drop_open = np.stack((self.supply, -self.tank))  # A: p_S - p_A, B: p_B - p_T
+        self._drop_closed = np.stack((-self.tank, self.supply))  # A: p_A - p_T, B: p_S - p_B
         n = len(specs)
         self.spool = np.zeros(n)  # [-1, 1]
         # Neutral pressures: balanced at rest, halfway between supply and tank on the A side.
@@ -114,28 +122,24 @@ class ServoValveModel:
         u = self.spool
         abs_u = np.abs(u)
         x = np.minimum(np.maximum(extension, 0.0), self.stroke)
-        volume_a = p.dead_volume + self.area_a * x
-        volume_b = p.dead_volume + self.area_b * (self.stroke - x)
+        # Both chambers at once, as rows (A, B) of 2 x N arrays (the same arithmetic, row by row).
+        travel = np.empty_like(self._gains)
+        travel[0] = x
+        travel[1] = self.stroke - x
+        volume = p.dead_volume + self._areas * travel
         opening = u >= 0.0
-        # Chamber A: flow in, and its derivative w.r.t. p_A.
-        drop_a = np.where(opening, self.supply - self.pressure_a, self.pressure_a - self.tank)
-        orifice_a, slope_a = self._orifice_and_slope(drop_a)
-        flow_a = self.gain_a * u * orifice_a
-        dflow_a = -self.gain_a * abs_u * slope_a
-        # Chamber B: flow out, and the derivative of (-flow out) w.r.t. p_B.
-        drop_b = np.where(opening, self.pressure_b - self.tank, self.supply - self.pressure_b)
-        orifice_b, slope_b = self._orifice_and_slope(drop_b)
-        flow_b = self.gain_b * u * orifice_b
-        dflow_b = -self.gain_b * abs_u * slope_b
-        stiffness_a = p.bulk_modulus / volume_a
-        stiffness_b = p.bulk_modulus / volume_b
-        rate_a = stiffness_a * (flow_a - self.area_a * velocity)
-        rate_b = stiffness_b * (self.area_b * velocity - flow_b)
-        self.pressure_a = self.pressure_a + dt * rate_a / (1.0 - dt * stiffness_a * dflow_a)
-        self.pressure_b = self.pressure_b + dt * rate_b / (1.0 - dt * stiffness_b * dflow_b)
-        relief = self._relief
-        self.pressure_a = np.minimum(np.maximum(self.pressure_a, 0.0), relief)
-        self.pressure_b = np.minimum(np.maximum(self.pressure_b, 0.0), relief)
+        # The pressure drops across the metering edges: A from supply (u > 0) or to tank (u < 0),
+        # B to tank (u > 0) or from supply (u < 0).
+        signed = _ROW_SIGN * np.stack((self.pressure_a, self.pressure_b))
+        drop = np.where(opening, self._drop_open - signed, signed + self._drop_closed)
+        orifice, slope = self._orifice_and_slope(drop)
+        flow = self._gains * u * orifice  # into A, out of B
+        dflow = self._neg_gains * abs_u * slope  # derivatives of (flow into the chamber) w.r.t. its pressure
+        stiffness = p.bulk_modulus / volume
+        rate = stiffness * (_ROW_SIGN * (flow - self._areas * velocity))
+        pressure = signed * _ROW_SIGN + dt * rate / (1.0 - dt * stiffness * dflow)
+        pressure = np.minimum(np.maximum(pressure, 0.0), self._relief)
+        self.pressure_a, self.pressure_b = pressure[0], pressure[1]
         return self.force
 
     def _orifice_and_slope(self, drop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
