@@ -42,6 +42,7 @@ from curtainbot_model.exceptions import ModelError
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 TOKEN_BURST = 2.0  # set-point frames per cylinder that may go out back to back
+_HOLD, _ACTIVE, _FAULT = int(AxisState.HOLD), int(AxisState.ACTIVE), int(AxisState.FAULT)  # for numpy comparisons
 
 
 @dataclass(frozen=True)
@@ -265,7 +266,7 @@ class HydraulicsDriverCore:
             self.axis_state[axes] = states[fresh]
             self.feedback_version += 1
             if now > self.reset_grace_until:
-                for j in np.flatnonzero(fresh & (states == AxisState.FAULT)):
+                for j in np.flatnonzero(fresh & (states == _FAULT)):
                     faults.append((int(j), f"axes in FAULT on {self.layout.channels[int(channels[j])].name}"))
         for _, reason in sorted(faults, key=lambda item: item[0]):
             self._fault(reason, now)
@@ -487,7 +488,7 @@ class HydraulicsDriverCore:
 
     def _axes_holding(self) -> bool:
         states = self.axis_state
-        return bool(np.all((states == AxisState.HOLD) | (states == AxisState.ACTIVE)))
+        return bool(np.all((states == _HOLD) | (states == _ACTIVE)))
 
     def _activation_ok(self) -> bool:
         """HOLD -> ACTIVE only when the latest set-points are near the measured extensions."""

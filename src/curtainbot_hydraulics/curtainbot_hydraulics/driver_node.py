@@ -80,8 +80,18 @@ class HydraulicsDriverNode(Node):
         self.create_service(Trigger, "estop", self.estop_callback)
         self.create_service(Trigger, "reset_faults", self.reset_faults_callback)
         self.create_timer(1.0 / self.config.setpoint_rate, self.control_timer_callback)
-        self.create_timer(1.0 / self.config.publish_rate, self.publish_timer_callback)
-        self.create_timer(1.0 / self.config.diagnostics_rate, self.diagnostics_timer_callback)
+        # joint_states / cylinder_states and diagnostics go out from the control timer when their
+        # rates are at most the set-point rate (fewer executor wake-ups, and the states right after
+        # the feedback is taken in); faster than that, on timers of their own.
+        self._publish_period = 1.0 / self.config.publish_rate
+        self._diagnostics_period = 1.0 / self.config.diagnostics_rate
+        self._next_publish = self._next_diagnostics = now
+        self._publish_on_control = self.config.publish_rate <= self.config.setpoint_rate
+        self._diagnostics_on_control = self.config.diagnostics_rate <= self.config.setpoint_rate
+        if not self._publish_on_control:
+            self.create_timer(self._publish_period, self.publish_timer_callback)
+        if not self._diagnostics_on_control:
+            self.create_timer(self._diagnostics_period, self.diagnostics_timer_callback)
         self._log_events()
         self.get_logger().info(
             f"hydraulics_driver on {self.config.interface} {list(self.config.channels)} ({self.config.layout}), "
@@ -114,8 +124,14 @@ class HydraulicsDriverNode(Node):
                 self.core.report_bus_reopened(channel, now)
             self._send(self.core.tick(now))
             self._log_events()
-            if self.core.machine.changes != self._published_changes:
+            diagnostics_due = self._diagnostics_on_control and now >= self._next_diagnostics
+            if diagnostics_due:
+                self._next_diagnostics = _next_time(self._next_diagnostics, self._diagnostics_period, now)
+            if diagnostics_due or self.core.machine.changes != self._published_changes:
                 self.diagnostics_timer_callback()
+            if self._publish_on_control and now >= self._next_publish:
+                self._next_publish = _next_time(self._next_publish, self._publish_period, now)
+                self.publish_timer_callback()
         except Exception as error:
             self._report_unexpected("control timer", error)
 
@@ -207,6 +223,11 @@ class HydraulicsDriverNode(Node):
     def destroy_node(self) -> None:
         self.buses.close()
         super().destroy_node()
+
+
+def _next_time(previous: float, period: float, now: float) -> float:
+    """The next due time of a periodic task (as the core's heartbeat): one period on, at the latest now."""
+    return max(previous + period, now)
 
 
 def main(args=None) -> None:

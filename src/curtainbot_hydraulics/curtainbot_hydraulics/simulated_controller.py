@@ -40,6 +40,10 @@ from curtainbot_hydraulics.servo_valve_model import RodPlant, ServoParameters, S
 from curtainbot_model.config import RobotConfig
 
 Frame = tuple[int, int, bytes]  # (channel, frame ID, payload)
+# Plain ints of the states and commands for the hot paths' numpy comparisons (an IntEnum
+# member costs a class-attribute lookup and a conversion on every use).
+_INIT, _DISABLED, _HOLD, _ACTIVE, _FAULT_REACTION, _FAULT = (int(s) for s in AxisState)
+_CMD_DISABLE, _CMD_HOLD, _CMD_ACTIVE = (int(c) for c in DeviceCommand)
 # The feedback signals' ranges (position, velocity, pressure A, pressure B), as _feedback_frame clips them.
 _FEEDBACK_LOW = np.array([[0.0], [-0.4096], [0.0], [0.0]])
 _FEEDBACK_HIGH = np.array([[0.65535], [0.4092], [2e4 * 2047], [2e4 * 2047]])
@@ -245,7 +249,7 @@ class SimulatedMotionController:
         axes = index[own]
         self.last_setpoint[axes] = self.time
         self.stats["setpoints"] += len(axes)
-        active = own & (self.state[index] == AxisState.ACTIVE)
+        active = own & (self.state[index] == _ACTIVE)
         if active.any():
             axes = index[active]
             force, mode = s["force"][active], mode[active]
@@ -278,8 +282,8 @@ class SimulatedMotionController:
 
     def _step_servo(self, h: float) -> None:
         state = self.state
-        active = state == AxisState.ACTIVE
-        holding = (state == AxisState.HOLD) | (state == AxisState.FAULT) | (state == AxisState.FAULT_REACTION)
+        active = state == _ACTIVE
+        holding = (state == _HOLD) | (state == _FAULT) | (state == _FAULT_REACTION)
         holding &= not self.estopped
         target = np.where(active, self.target_extension, self.hold_extension)
         target_velocity = np.where(active, self.target_velocity, 0.0)
@@ -293,7 +297,7 @@ class SimulatedMotionController:
     def _update_states(self) -> None:
         t = self.timing
         if self.time >= t.boot_time:
-            self.state[self.state == AxisState.INIT] = AxisState.DISABLED
+            self.state[self.state == _INIT] = _DISABLED
         for k, ch in enumerate(self.channels):
             axes = self._axes[k]
             if (
@@ -314,16 +318,16 @@ class SimulatedMotionController:
         command = np.array([ch.command for ch in self.channels])[self.channel_of]
         on = live[self.channel_of]
         state = self.state.copy()
-        active = state == AxisState.ACTIVE
-        disable = on & (command == DeviceCommand.DISABLE)
-        hold = on & (command == DeviceCommand.HOLD)
-        activate = on & (command == DeviceCommand.ACTIVE)
-        self.state[disable & ((state == AxisState.HOLD) | active)] = AxisState.DISABLED
+        active = state == _ACTIVE
+        disable = on & (command == _CMD_DISABLE)
+        hold = on & (command == _CMD_HOLD)
+        activate = on & (command == _CMD_ACTIVE)
+        self.state[disable & ((state == _HOLD) | active)] = _DISABLED
         self._enter_hold(np.flatnonzero((hold | activate) & (state == AxisState.DISABLED)))  # ACTIVE through HOLD only
         self._enter_hold(np.flatnonzero(hold & active))
-        activated = np.flatnonzero(activate & (state == AxisState.HOLD))
+        activated = np.flatnonzero(activate & (state == _HOLD))
         if activated.size:
-            self.state[activated] = AxisState.ACTIVE
+            self.state[activated] = _ACTIVE
             self.target_extension[activated] = self.hold_extension[activated]
             self.target_velocity[activated] = 0.0
             self.last_setpoint[activated] = self.time

@@ -8,6 +8,7 @@ controller's feedback rate.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -78,16 +79,22 @@ class SimulatedMachineNode(Node):
             raise BusError(f"simulated machine cannot open its buses: {failures}")
         self.period = 1.0 / self.timing.feedback_rate
         self.last_step = time.monotonic()
+        self.backlog = 0.0  # [s] wall-clock time not simulated yet (less than one physics step)
         self.create_timer(self.period, self.step_callback)
 
     def step_callback(self) -> None:
         # The simulated machine keeps wall-clock time (the driver's timeouts are wall-clock):
-        # it advances by the time since the last step, at most MAX_STEP_PERIODS periods.
+        # it advances by the time since the last step, at most MAX_STEP_PERIODS periods, in
+        # whole physics steps (the remainder is carried to the next call). A timer that fires a
+        # little late then still costs two physics steps per 5 ms period, not three.
         now = time.monotonic()
-        dt = min(max(now - self.last_step, 0.0), MAX_STEP_PERIODS * self.period)
+        self.backlog += min(max(now - self.last_step, 0.0), MAX_STEP_PERIODS * self.period)
         self.last_step = now
+        h = self.timing.physics_step
+        dt = math.floor(self.backlog / h + 1e-6) * h if h > 0.0 else self.backlog
         if dt <= 0.0:
             return
+        self.backlog = max(self.backlog - dt, 0.0)
         received = self.buses.drain()
         self.controller.receive_frames([f[:3] for f in received if not f.is_error_frame])
         sent = self.controller.advance(dt)

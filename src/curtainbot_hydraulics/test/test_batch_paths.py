@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 
+import can
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -131,3 +132,13 @@ def test_vectorized_joint_positions_match_the_geometry(closed_loop) -> None:
     np.testing.assert_allclose(
         mapping.joint_positions(lengths), mapping.cylinders.joint_positions(lengths), rtol=0, atol=1e-12
     )
+
+
+def test_sent_frames_deepcopy_to_plain_equal_messages() -> None:
+    from curtainbot_hydraulics.can_bus import _OutgoingMessage
+
+    sent = _OutgoingMessage(arbitration_id=0x201, data=b"\x01\x02\x03", is_extended_id=False, is_fd=True)
+    sent.timestamp, sent.channel = 12.5, "arm"
+    received = copy.deepcopy(sent)
+    assert type(received) is can.Message and received.equals(sent)
+    assert received.data == sent.data and received.data is not sent.data
