@@ -55,18 +55,31 @@ class Sniffer:
 
 
 class BenchDriver(HydraulicsDriverNode):
-    """The driver, recording for every command that released frames: now - its stamp (publish to sent)."""
+    """The driver, recording for every command that released frames: now - its stamp (publish to
+    sent); and for every set-point cycle, also the ones the token bucket (burst 2 at the set-point
+    rate) holds back to the next control tick, received -> sent (`all_cycles`)."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.end_to_end: list[float] = []
+        self.all_cycles: list[float] = []
+        self.deferred = 0
 
     def joint_commands_callback(self, msg: JointCommand) -> None:
         before = len(self.latencies)
         super().joint_commands_callback(msg)
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        if stamp and len(self.latencies) > before:
-            self.end_to_end.append(time.time() - stamp)
+        if len(self.latencies) > before:
+            self.all_cycles.append(self.latencies[-1])
+            if stamp:
+                self.end_to_end.append(time.time() - stamp)
+
+    def control_timer_callback(self) -> None:
+        cycles = self.core.stats["setpoint_cycles"]
+        super().control_timer_callback()
+        if self.core.stats["setpoint_cycles"] > cycles:  # a held-back command released by the tick
+            self.all_cycles.append(self.steady_clock() - self.core.last_command_time)
+            self.deferred += 1
 
 
 def command_message(names, q: np.ndarray) -> JointCommand:
@@ -156,12 +169,16 @@ def main() -> None:
         if driver.core.machine.label != "ENABLED/ACTIVE":
             raise SystemExit(f"driver did not become active: {driver.core.machine.label} {driver.core.machine.faults}")
         driver.latencies.clear()
+        driver.all_cycles.clear()
+        driver.deferred = 0
         commands_before = driver.core.stats["setpoint_cycles"]
         trips_before = driver.core.stats["watchdog_trips"]
         spin_for(executor, args.seconds)
         cycles = driver.core.stats["setpoint_cycles"] - commands_before
         trips = driver.core.stats["watchdog_trips"] - trips_before
         latencies = np.array(driver.latencies) * 1e6
+        all_cycles = np.array(driver.all_cycles) * 1e6
+        deferred = driver.deferred
         e2e = np.array(end_to_end[-latencies.size :]) * 1e6
         payloads = dict(sniffer.payloads)
     finally:
@@ -187,6 +204,12 @@ def main() -> None:
     print(f"{'':<28} {'median us':>10} {'p99 us':>10} {'p99 / period':>13}")
     print(f"{'reference: set-point period':<28} {period_us:>10.0f} {period_us:>10.0f} {1.0:>13.2f}")
     print(f"{'driver (received -> sent)':<28} {median:>10.0f} {p99:>10.0f} {p99 / period_us:>13.2f}")
+    if all_cycles.size:
+        all_median, all_p99 = float(np.median(all_cycles)), float(np.percentile(all_cycles, 99))
+        print(
+            f"{'every cycle (incl. held)':<28} {all_median:>10.0f} {all_p99:>10.0f} {all_p99 / period_us:>13.2f}"
+            f"   ({deferred} of {all_cycles.size} held back by the token bucket to the next tick)"
+        )
     print(
         f"{'core only (map + encode)':<28} {np.median(core_us):>10.0f} {np.percentile(core_us, 99):>10.0f} "
         f"{np.percentile(core_us, 99) / period_us:>13.2f}"
@@ -234,6 +257,9 @@ def main() -> None:
         "setpoint_rate_hz": defaults.setpoint_rate,
         "setpoint_period_us": period_us,
         "latency_p99_over_period": round(p99 / period_us, 4),
+        "all_cycles_median_us": round(float(np.median(all_cycles)), 1) if all_cycles.size else None,
+        "all_cycles_p99_us": round(float(np.percentile(all_cycles, 99)), 1) if all_cycles.size else None,
+        "held_back_cycles": int(deferred),
         "core_median_us": round(float(np.median(core_us)), 1),
         "core_p99_us": round(float(np.percentile(core_us, 99)), 1),
         "load_average": round(load_average, 2),
