@@ -14,7 +14,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import can
 
@@ -23,13 +23,38 @@ from curtainbot_hydraulics.exceptions import BusError
 ERROR_PAUSE = 0.01  # [s] the receive thread pauses this long after a bus error (no busy loop)
 
 
-@dataclass(frozen=True)
-class ReceivedFrame:
+class ReceivedFrame(NamedTuple):
     channel: int
     frame_id: int
     data: bytes
     timestamp: float  # [s] python-can's receive timestamp
     is_error_frame: bool = False
+
+
+class _OutgoingMessage(can.Message):
+    """A frame we send. python-can's virtual bus hands every other bus on the channel a
+    `deepcopy` of it; can.Message's own deepcopy goes through the generic copy machinery and
+    the constructor's checks (tens of us per copy, twice per frame). This one copies the
+    already validated fields directly and gives each receiver its own plain can.Message
+    with its own data: the same copy, a few us."""
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo) -> can.Message:
+        copy = can.Message.__new__(can.Message)
+        copy.timestamp = self.timestamp
+        copy.arbitration_id = self.arbitration_id
+        copy.is_extended_id = self.is_extended_id
+        copy.is_remote_frame = self.is_remote_frame
+        copy.is_error_frame = self.is_error_frame
+        copy.channel = self.channel  # a str, an int or None: immutable
+        copy.dlc = self.dlc
+        copy.data = bytearray(self.data)
+        copy.is_fd = self.is_fd
+        copy.is_rx = self.is_rx
+        copy.bitrate_switch = self.bitrate_switch
+        copy.error_state_indicator = self.error_state_indicator
+        return copy
 
 
 class _QueueListener(can.Listener):
@@ -80,8 +105,10 @@ class CanChannel:
         backoff_initial: float,
         backoff_max: float,
         bus_factory: Callable[..., can.BusABC] = can.Bus,
+        threaded: bool = True,
     ) -> None:
         self.index = index
+        self.threaded = threaded
         self.interface = interface
         self.channel = channel
         self.bitrate = bitrate
@@ -106,10 +133,11 @@ class CanChannel:
             kwargs["data_bitrate"] = self.data_bitrate
         try:
             self.bus = self.bus_factory(**kwargs)
-            listeners: list[can.Listener] = [_QueueListener(self.index, self.frames, self)]
-            if self.writer is not None:
-                listeners.append(self.writer)
-            self.notifier = can.Notifier(self.bus, listeners, timeout=0.05)
+            if self.threaded:
+                listeners: list[can.Listener] = [_QueueListener(self.index, self.frames, self)]
+                if self.writer is not None:
+                    listeners.append(self.writer)
+                self.notifier = can.Notifier(self.bus, listeners, timeout=0.05)
         except (can.CanError, OSError, ValueError) as error:
             self.close()
             raise BusError(f"cannot open {self.interface}:{self.channel}: {error}", self.channel) from error
@@ -140,7 +168,7 @@ class CanChannel:
     def send(self, frame_id: int, data: bytes) -> None:
         if self.bus is None or self.failure is not None:
             raise BusError(f"{self.channel} is down ({self.failure or 'not open'})", self.channel)
-        message = can.Message(
+        message = _OutgoingMessage(
             arbitration_id=frame_id, data=data, is_extended_id=False, is_fd=self.fd, bitrate_switch=self.fd
         )
         try:
@@ -153,6 +181,23 @@ class CanChannel:
             message.channel = self.channel
             message.is_rx = False
             self.writer.on_message_received(message)
+
+    def poll(self, out: list[ReceivedFrame], limit: int) -> None:
+        """Unthreaded channels: append what the bus holds (recv with timeout 0, never blocks)."""
+        bus = self.bus
+        if bus is None or self.failure is not None:
+            return
+        index, writer = self.index, self.writer
+        try:
+            for _ in range(limit):
+                msg = bus.recv(0.0)
+                if msg is None:
+                    return
+                out.append(ReceivedFrame(index, msg.arbitration_id, bytes(msg.data), msg.timestamp, msg.is_error_frame))
+                if writer is not None:
+                    writer.on_message_received(msg)
+        except (can.CanError, OSError, ValueError) as error:
+            self.mark_failed(f"receive: {type(error).__name__}: {error}")
 
     @property
     def is_open(self) -> bool:
@@ -173,7 +218,11 @@ class CanBusSet:
         backoff_max: float,
         log_file: str = "",
         bus_factory: Callable[..., can.BusABC] = can.Bus,
+        threaded: bool = True,
     ) -> None:
+        """threaded: a can.Notifier thread per channel (the driver); False: `drain` polls the
+        buses (a simulated machine on the virtual bus: no receive threads to contend for the GIL)."""
+        self.threaded = threaded
         self.frames: queue.SimpleQueue[ReceivedFrame] = queue.SimpleQueue()
         self.writer: _LockedWriter | None = None
         if log_file:
@@ -194,6 +243,7 @@ class CanBusSet:
                 backoff_initial,
                 backoff_max,
                 bus_factory,
+                threaded,
             )
             for k, name in enumerate(channels)
         ]
@@ -215,10 +265,15 @@ class CanBusSet:
 
     def drain(self, limit: int = 10_000) -> list[ReceivedFrame]:
         """Every frame received so far (never blocks)."""
-        frames = []
+        frames: list[ReceivedFrame] = []
+        if not self.threaded:
+            for channel in self.channels:
+                channel.poll(frames, limit - len(frames))
+            return frames
+        get = self.frames.get_nowait
         for _ in range(limit):
             try:
-                frames.append(self.frames.get_nowait())
+                frames.append(get())
             except queue.Empty:
                 break
         return frames

@@ -27,7 +27,7 @@ from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig, merge_driver_config, parameter_names
 from curtainbot_hydraulics.driver_core import ERROR, WARN, HydraulicsDriverCore, OutFrame
 from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, HydraulicsError
-from curtainbot_hydraulics.ros_conversions import to_cylinder_states, to_diagnostic_array, to_joint_state
+from curtainbot_hydraulics.ros_conversions import CylinderStatesMessage, to_diagnostic_array, to_joint_state
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import CylinderStates, JointCommand
 
@@ -73,14 +73,25 @@ class HydraulicsDriverNode(Node):
         self.estop_received_at: float | None = None
         self.joint_state_pub = self.create_publisher(JointState, "joint_states", 10)
         self.cylinder_state_pub = self.create_publisher(CylinderStates, "cylinder_states", 10)
+        self.cylinder_states = CylinderStatesMessage(self.core)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 10)
         self.create_service(SetBool, "enable", self.enable_callback)
         self.create_service(Trigger, "estop", self.estop_callback)
         self.create_service(Trigger, "reset_faults", self.reset_faults_callback)
         self.create_timer(1.0 / self.config.setpoint_rate, self.control_timer_callback)
-        self.create_timer(1.0 / self.config.publish_rate, self.publish_timer_callback)
-        self.create_timer(1.0 / self.config.diagnostics_rate, self.diagnostics_timer_callback)
+        # joint_states / cylinder_states and diagnostics go out from the control timer when their
+        # rates are at most the set-point rate (fewer executor wake-ups, and the states right after
+        # the feedback is taken in); faster than that, on timers of their own.
+        self._publish_period = 1.0 / self.config.publish_rate
+        self._diagnostics_period = 1.0 / self.config.diagnostics_rate
+        self._next_publish = self._next_diagnostics = now
+        self._publish_on_control = self.config.publish_rate <= self.config.setpoint_rate
+        self._diagnostics_on_control = self.config.diagnostics_rate <= self.config.setpoint_rate
+        if not self._publish_on_control:
+            self.create_timer(self._publish_period, self.publish_timer_callback)
+        if not self._diagnostics_on_control:
+            self.create_timer(self._diagnostics_period, self.diagnostics_timer_callback)
         self._log_events()
         self.get_logger().info(
             f"hydraulics_driver on {self.config.interface} {list(self.config.channels)} ({self.config.layout}), "
@@ -104,9 +115,7 @@ class HydraulicsDriverNode(Node):
     def control_timer_callback(self) -> None:
         try:
             now = self.steady_clock()
-            for frame in self.buses.drain():
-                if not frame.is_error_frame:
-                    self.core.handle_frame(frame.channel, frame.frame_id, frame.data, now)
+            self.core.handle_frames([f[:3] for f in self.buses.drain() if not f.is_error_frame], now)
             failed, reopened = self.buses.poll(now)
             for channel, reason in failed:
                 if self.core.bus_down[channel] is None:
@@ -115,8 +124,14 @@ class HydraulicsDriverNode(Node):
                 self.core.report_bus_reopened(channel, now)
             self._send(self.core.tick(now))
             self._log_events()
-            if self.core.machine.changes != self._published_changes:
+            diagnostics_due = self._diagnostics_on_control and now >= self._next_diagnostics
+            if diagnostics_due:
+                self._next_diagnostics = _next_time(self._next_diagnostics, self._diagnostics_period, now)
+            if diagnostics_due or self.core.machine.changes != self._published_changes:
                 self.diagnostics_timer_callback()
+            if self._publish_on_control and now >= self._next_publish:
+                self._next_publish = _next_time(self._next_publish, self._publish_period, now)
+                self.publish_timer_callback()
         except Exception as error:
             self._report_unexpected("control timer", error)
 
@@ -127,7 +142,7 @@ class HydraulicsDriverNode(Node):
                 return
             stamp = self.get_clock().now().to_msg()
             self.joint_state_pub.publish(to_joint_state(self.core.robot.joint_names, feedback, stamp))
-            self.cylinder_state_pub.publish(to_cylinder_states(self.core, feedback.cylinder_force, stamp))
+            self.cylinder_state_pub.publish(self.cylinder_states.update(feedback.cylinder_force, stamp))
         except Exception as error:
             self._report_unexpected("publish timer", error)
 
@@ -208,6 +223,11 @@ class HydraulicsDriverNode(Node):
     def destroy_node(self) -> None:
         self.buses.close()
         super().destroy_node()
+
+
+def _next_time(previous: float, period: float, now: float) -> float:
+    """The next due time of a periodic task (as the core's heartbeat): one period on, at the latest now."""
+    return max(previous + period, now)
 
 
 def main(args=None) -> None:

@@ -8,7 +8,9 @@ controller's feedback rate.
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rclpy
@@ -16,7 +18,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from curtainbot_hydraulics.bus_layout import build_layout
-from curtainbot_hydraulics.can_bus import CanBusSet
+from curtainbot_hydraulics.can_bus import CanBusSet, ReceivedFrame
 from curtainbot_hydraulics.can_database import default_database_path
 from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig
@@ -46,8 +48,14 @@ class SimulatedMachineNode(Node):
         config: DriverConfig | None = None,
         timing: ControllerTiming | None = None,
         load_force: float | np.ndarray = 0.0,
+        tap: Callable[[bool, ReceivedFrame | tuple[int, int, bytes]], None] | None = None,
     ) -> None:
-        super().__init__(node_name, context=context)
+        """tap(received, frame): sees every frame the machine receives (True, a ReceivedFrame with
+        python-can's timestamp) and sends (False, (channel, frame ID, data)), e.g. for a benchmark."""
+        # No parameter services: nothing to set at run time, and every service is one more entity
+        # for the executor (shared with the driver) to walk on every wait.
+        super().__init__(node_name, context=context, start_parameter_services=False)
+        self.tap = tap
         self.config = config or DriverConfig()
         robot = load_robot_config(self.config.robot_config or default_config_path())
         codec = Codec.from_file(self.config.dbc_file or default_database_path())
@@ -64,29 +72,42 @@ class SimulatedMachineNode(Node):
             self.config.data_bitrate,
             0.05,
             1.0,
+            threaded=False,  # polled by the step timer: no receive threads next to the driver's
         )
         failures = self.buses.open(0.0)
         if failures:
             raise BusError(f"simulated machine cannot open its buses: {failures}")
         self.period = 1.0 / self.timing.feedback_rate
         self.last_step = time.monotonic()
+        self.backlog = 0.0  # [s] wall-clock time not simulated yet (less than one physics step)
         self.create_timer(self.period, self.step_callback)
 
     def step_callback(self) -> None:
         # The simulated machine keeps wall-clock time (the driver's timeouts are wall-clock):
-        # it advances by the time since the last step, at most MAX_STEP_PERIODS periods.
+        # it advances by the time since the last step, at most MAX_STEP_PERIODS periods, in
+        # whole physics steps (the remainder is carried to the next call). A timer that fires a
+        # little late then still costs two physics steps per 5 ms period, not three.
         now = time.monotonic()
-        dt = min(max(now - self.last_step, 0.0), MAX_STEP_PERIODS * self.period)
+        self.backlog += min(max(now - self.last_step, 0.0), MAX_STEP_PERIODS * self.period)
         self.last_step = now
+        h = self.timing.physics_step
+        dt = math.floor(self.backlog / h + 1e-6) * h if h > 0.0 else self.backlog
         if dt <= 0.0:
             return
-        for frame in self.buses.drain():
-            self.controller.receive(frame.channel, frame.frame_id, frame.data)
-        for channel, frame_id, data in self.controller.advance(dt):
+        self.backlog = max(self.backlog - dt, 0.0)
+        received = self.buses.drain()
+        self.controller.receive_frames([f[:3] for f in received if not f.is_error_frame])
+        sent = self.controller.advance(dt)
+        for channel, frame_id, data in sent:
             try:
                 self.buses.send(channel, frame_id, data)
             except BusError as error:
                 self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        if self.tap is not None:
+            for frame in received:
+                self.tap(True, frame)
+            for frame in sent:
+                self.tap(False, frame)
 
     def destroy_node(self) -> None:
         self.buses.close()
