@@ -80,21 +80,6 @@ class CylinderMapping:
             members = np.flatnonzero(self.cylinders.joint_index == j)
             if len(members) > 1:
                 self.module_cylinders[j] = members
-        # The geometries' triangle parameters as arrays, for one vectorized pass per command
-        # (the same law of cosines as CylinderGeometry; the tests check them against each other).
-        geometries = self.cylinders.geometries
-        self._a = np.array([g.parent_radius for g in geometries])
-        self._b = np.array([g.child_radius for g in geometries])
-        self._h = np.array([g.axial_offset for g in geometries])
-        self._psi0 = np.array([g.psi0 for g in geometries])
-        # The primary cylinders' inverse (joint angle from length), as CylinderGeometry.joint_angle.
-        primary = self.cylinders.primary_cylinder
-        self._p_a, self._p_b, self._p_h = self._a[primary], self._b[primary], self._h[primary]
-        self._p_squares = self._p_a * self._p_a + self._p_b * self._p_b + self._p_h * self._p_h
-        self._p_two_ab = 2.0 * self._p_a * self._p_b
-        self._p_side = np.array([geometries[c]._side for c in primary], dtype=float)
-        self._p_psi0 = self._psi0[primary]
-        self._p_mid = np.array([geometries[c]._theta_mid for c in primary], dtype=float)
         self.single_cylinders = np.array(
             [c for c in range(len(specs)) if self.cylinders.joint_index[c] not in self.module_cylinders]
         )
@@ -130,10 +115,7 @@ class CylinderMapping:
         """Pin-to-pin lengths L [m] and moment arms dL/dtheta [m/rad] of the 30 cylinders at q [rad]."""
         if q.shape != (len(self.joint_names),):
             raise CommandRejectedError(f"expected {len(self.joint_names)} joint positions, got shape {q.shape}")
-        psi = self._psi0 + q[self.cylinders.joint_index]
-        ab = self._a * self._b
-        lengths = np.sqrt(self._a**2 + self._b**2 + self._h**2 - 2.0 * ab * np.cos(psi))
-        return lengths, ab * np.sin(psi) / lengths
+        return self.cylinders.lengths_and_moment_arms(q)
 
     def _clamp(
         self, quantity: str, values: np.ndarray, lower: np.ndarray, upper: np.ndarray, bound: str, clamps: list[Clamp]
@@ -170,14 +152,6 @@ class CylinderMapping:
         return JointFeedback(position, joint_velocity, effort, force)
 
     def joint_positions(self, lengths: np.ndarray) -> np.ndarray:
-        """Joint positions [rad] from the 30 pin-to-pin lengths [m]: CylinderSet.joint_positions in one pass.
-
-        Raises the geometry's UnreachableError (through CylinderSet) for a length no angle gives.
-        """
-        primary_lengths = lengths[self.cylinders.primary_cylinder]
-        cos_psi = (self._p_squares - np.square(primary_lengths)) / self._p_two_ab
-        if not (np.all(np.isfinite(cos_psi)) and np.all(np.abs(cos_psi) <= 1.0 + 1e-12)):
-            return self.cylinders.joint_positions(lengths)  # raises, naming the cylinder
-        psi = self._p_side * np.arccos(np.clip(cos_psi, -1.0, 1.0))
-        offset = psi - self._p_psi0 - self._p_mid
-        return np.mod(offset + np.pi, 2.0 * np.pi) - np.pi + self._p_mid
+        """Joint positions [rad] from the 30 pin-to-pin lengths [m] (CylinderSet's vectorized
+        inverse; raises the geometry's UnreachableError for a length no angle gives)."""
+        return self.cylinders.joint_positions(lengths)

@@ -55,8 +55,8 @@ class CylinderGeometry:
                 f"cylinder {spec.name}: joint {joint.name} range [{joint.lower}, {joint.upper}] rad passes "
                 f"through dead centre (psi0 = {self.psi0:.4f} rad)"
             )
-        self._side = float(sides[0])
-        self._theta_mid = 0.5 * (joint.lower + joint.upper)
+        self.branch_sign = float(sides[0])  # sign of sin(psi) over the joint range: the inverse's branch
+        self.range_middle = 0.5 * (joint.lower + joint.upper)  # [rad] the inverse wraps angles around it
 
     # Position ------------------------------------------------------------------------
     def length(self, theta: ArrayLike) -> ArrayLike:
@@ -80,10 +80,10 @@ class CylinderGeometry:
                 f"cylinder {self.spec.name}: length {length} m is outside the geometric range "
                 f"[{abs(a - b):.4f}, {a + b:.4f}] m"
             )
-        psi = self._side * np.arccos(np.clip(cos_psi, -1.0, 1.0))
+        psi = self.branch_sign * np.arccos(np.clip(cos_psi, -1.0, 1.0))
         # The branch nearest the joint range's middle (psi is defined modulo 2 pi).
-        offset = psi - self.psi0 - self._theta_mid
-        return np.mod(offset + math.pi, 2.0 * math.pi) - math.pi + self._theta_mid
+        offset = psi - self.psi0 - self.range_middle
+        return np.mod(offset + math.pi, 2.0 * math.pi) - math.pi + self.range_middle
 
     def joint_angle_from_extension(self, extension: ArrayLike) -> ArrayLike:
         """Joint angle [rad] at a rod extension [m] from the retracted length."""

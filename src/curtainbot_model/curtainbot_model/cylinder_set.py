@@ -41,6 +41,12 @@ class CylinderSet:
         self._b = np.array([g.child_radius for g in self.geometries])
         self._squares = self._a**2 + self._b**2 + np.array([g.axial_offset for g in self.geometries]) ** 2
         self._psi0 = np.array([g.psi0 for g in self.geometries])
+        primary = self.primary_cylinder  # the inverse map, per joint, from its primary cylinder
+        self._primary_squares = self._squares[primary]
+        self._primary_two_ab = 2.0 * self._a[primary] * self._b[primary]
+        self._primary_psi0 = self._psi0[primary]
+        self._primary_sign = np.array([self.geometries[c].branch_sign for c in primary])
+        self._primary_middle = np.array([self.geometries[c].range_middle for c in primary])
         self._joint_count = len(self.joint_names)
         # Each joint's cylinders as a padded (joints x 3) index table (repeats fill the pad).
         table = [
@@ -62,9 +68,14 @@ class CylinderSet:
 
     def moment_arms(self, q: np.ndarray) -> np.ndarray:
         """dL_c/dq_j(c) [m/rad] of the 30 cylinders (the nonzeros of the cylinder Jacobian)."""
+        return self.lengths_and_moment_arms(q)[1]
+
+    def lengths_and_moment_arms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`lengths` and `moment_arms` in one pass."""
         psi = self._psi0 + self._joint_angles_per_cylinder(q)
         ab = self._a * self._b
-        return ab * np.sin(psi) / np.sqrt(self._squares - 2.0 * ab * np.cos(psi))
+        lengths = np.sqrt(self._squares - 2.0 * ab * np.cos(psi))
+        return lengths, ab * np.sin(psi) / lengths
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Dense cylinder Jacobian dL/dq (30 x 24) [m/rad], for checks and small problems."""
@@ -85,7 +96,15 @@ class CylinderSet:
         lengths = np.asarray(lengths, dtype=float)
         if lengths.shape != (len(self.cylinder_names),):
             raise ModelError(f"expected {len(self.cylinder_names)} cylinder lengths, got shape {lengths.shape}")
-        return np.array([self.geometries[c].joint_angle(lengths[c]) for c in self.primary_cylinder])
+        primary = lengths[self.primary_cylinder]
+        cos_psi = (self._primary_squares - primary * primary) / self._primary_two_ab
+        if not (np.isfinite(cos_psi).all() and (np.abs(cos_psi) <= 1.0 + 1e-12).all()):
+            for c in self.primary_cylinder:  # the geometry names the cylinder that cannot reach
+                self.geometries[c].joint_angle(lengths[c])
+        psi = self._primary_sign * np.arccos(np.clip(cos_psi, -1.0, 1.0))
+        # The branch nearest each joint range's middle (psi is defined modulo 2 pi).
+        offset = psi - self._primary_psi0 - self._primary_middle
+        return np.mod(offset + np.pi, 2.0 * np.pi) - np.pi + self._primary_middle
 
     def joint_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`torque_limits` and `velocity_limits` at once (one moment-arm evaluation): the
