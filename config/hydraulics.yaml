@@ -12,7 +12,7 @@ hydraulics_driver:
     data_bitrate: 0               # FD data phase; 0: same as bitrate
     setpoint_rate: 200.0
     feedback_rate: 200.0          # the controller's feedback rate, for the bus load
-    publish_rate: 100.0           # joint_states, cylinder_states
+    publish_rate: 200.0           # joint_states, cylinder_states: the feedback rate
     diagnostics_rate: 10.0
     command_timeout: 0.0          # watchdog; 0: three set-point periods (15 ms at 200 Hz)
     heartbeat_period: 0.02

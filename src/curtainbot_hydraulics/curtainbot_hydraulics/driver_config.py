@@ -22,7 +22,7 @@ class DriverConfig:
     data_bitrate: int = 0  # [bit/s] FD data phase; 0: same as bitrate
     setpoint_rate: float = 200.0  # [Hz] set-point frames per cylinder (token bucket, burst 2)
     feedback_rate: float = 200.0  # [Hz] expected feedback frames per cylinder (for the bus load)
-    publish_rate: float = 100.0  # [Hz] joint_states / cylinder_states
+    publish_rate: float = 200.0  # [Hz] joint_states / cylinder_states (the feedback rate)
     diagnostics_rate: float = 10.0  # [Hz] diagnostics (plus one at every state change)
     command_timeout: float = 0.0  # [s] watchdog; 0: three set-point periods
     heartbeat_period: float = 0.02  # [s] PC_Control period
