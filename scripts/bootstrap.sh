@@ -46,6 +46,12 @@ src_hash="$( (cd "$WS" && find src config colcon.meta -type f ! -name '*.pyc' ! 
 if [[ ! -f "$WS/install/setup.bash" || "$(cat "$WS/install/.source-hash" 2>/dev/null)" != "$src_hash" ]]; then
   log "colcon build"
   mkdir -p "$WS/log"
+  # setup.py install never deletes: drop the installed Python packages so that a module
+  # removed from src/ cannot linger in install/ (ament_python packages rebuild in seconds).
+  for package in "$WS"/src/*/setup.py; do
+    name="$(basename "$(dirname "$package")")"
+    rm -rf "$WS/install/$name/lib/python3"*"/site-packages/$name" "$WS/build/$name"
+  done
   (cd "$WS" && colcon --log-base log build --metas colcon.meta \
      --event-handlers console_cohesion- summary+ status- >"$WS/log/colcon-build.out" 2>&1) || {
     cat "$WS/log/colcon-build.out" >&2; log "colcon build failed"; exit 1; }

@@ -13,7 +13,7 @@ NODE_MODULES = {"planner_node", "conversions"}
 
 def test_importing_the_core_imports_no_rclpy() -> None:
     core = sorted(m.name for m in pkgutil.iter_modules(curtainbot_planner.__path__) if m.name not in NODE_MODULES)
-    assert {"gait", "swing_trajectory", "footholds", "stability", "trunk_planner", "turning"} <= set(core)
+    assert {"gait", "swing_trajectory", "footholds", "plan_validation", "trunk_planner", "turning"} <= set(core)
     imports = ";".join(f"import curtainbot_planner.{name}" for name in core)
     code = (
         f"import sys; {imports};"

@@ -132,6 +132,3 @@ class WholeBodyDynamics:
     def center_of_mass(self) -> np.ndarray:
         """Centre of mass [m] in odom (payload included), as computed by update()."""
         return self.data.com[0]
-
-    def total_mass(self) -> float:
-        return float(self.data.mass[0])
