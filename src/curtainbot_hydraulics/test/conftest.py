@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -96,16 +96,3 @@ def channel_names() -> tuple[str, ...]:
     """Virtual channel names of this test's own (virtual buses are process-global)."""
     k = next(_channel_ids)
     return tuple(f"hyd_test_{os.getpid()}_{k}_{name}" for name in ("legs_left", "legs_right", "arm"))
-
-
-@pytest.fixture
-def ros_context() -> Iterator[object]:
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context)
-    try:
-        yield context
-    finally:
-        rclpy.shutdown(context=context)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -111,17 +111,3 @@ def sample_plan() -> Callable[..., list[PlanSample]]:
         return [plan.sample(float(t)) for t in sample_times(plan.t0 - t_extra, plan.t_end + t_extra, rate)]
 
     return sample
-
-
-@pytest.fixture
-def ros_context() -> Iterator[object]:
-    """An initialized rclpy context of this test's own, shut down afterwards."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context)
-    try:
-        yield context
-    finally:
-        rclpy.shutdown(context=context)

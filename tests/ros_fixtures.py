@@ -1,4 +1,5 @@
-"""Workspace-level fixtures: DDS isolation and a real rclpy context per test."""
+"""Pytest plugin loaded for every suite (pytest.ini `-p ros_fixtures`): DDS isolation and
+a real rclpy context per test, one definition for all packages' tests."""
 
 from __future__ import annotations
 
@@ -6,8 +7,6 @@ import os
 from collections.abc import Iterator
 
 import pytest
-
-WORKSPACE = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
 def pytest_configure(config: pytest.Config) -> None:
