@@ -56,25 +56,25 @@ def heading_frame_velocity_to_world(velocity: np.ndarray, yaw: float) -> np.ndar
     return np.array([c * velocity[0] - s * velocity[1], s * velocity[0] + c * velocity[1], velocity[2]])
 
 
-def trunk_target_message(sample: PlanSample, stamp: Time) -> TrunkTarget:
-    message = TrunkTarget()
+def _fill_motion(message: TrunkTarget | EndEffectorTarget, frame, stamp: Time) -> None:
+    """Header (odom), pose, twist and acceleration of a trunk or end-effector sample."""
     message.header.stamp = stamp
     message.header.frame_id = WORLD_FRAME
-    trunk = sample.trunk
-    message.pose = pose_message(trunk.position, trunk.rotation)
-    message.twist = Twist(linear=vector3(trunk.velocity), angular=vector3(trunk.angular_velocity))
-    message.accel = Accel(linear=vector3(trunk.acceleration), angular=vector3(trunk.angular_acceleration))
+    message.pose = pose_message(frame.position, frame.rotation)
+    message.twist = Twist(linear=vector3(frame.velocity), angular=vector3(frame.angular_velocity))
+    message.accel = Accel(linear=vector3(frame.acceleration), angular=vector3(frame.angular_acceleration))
+
+
+def trunk_target_message(sample: PlanSample, stamp: Time) -> TrunkTarget:
+    message = TrunkTarget()
+    _fill_motion(message, sample.trunk, stamp)
     return message
 
 
 def end_effector_target_message(sample: PlanSample, stamp: Time) -> EndEffectorTarget:
     message = EndEffectorTarget()
-    message.header.stamp = stamp
-    message.header.frame_id = WORLD_FRAME
     ee = sample.end_effector
-    message.pose = pose_message(ee.position, ee.rotation)
-    message.twist = Twist(linear=vector3(ee.velocity), angular=vector3(ee.angular_velocity))
-    message.accel = Accel(linear=vector3(ee.acceleration), angular=vector3(ee.angular_acceleration))
+    _fill_motion(message, ee, stamp)
     message.suction_on = bool(ee.suction_on)
     message.payload_mass = float(ee.payload_mass)
     message.phase = ee.phase

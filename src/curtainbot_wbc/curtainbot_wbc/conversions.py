@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -36,18 +37,10 @@ def _vector(v) -> np.ndarray:
 def quaternion_to_rotation(q) -> np.ndarray:
     """Rotation matrix of a geometry_msgs quaternion, normalized; rejects a zero or
     non-finite quaternion."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
     if not math.isfinite(norm) or norm < 1e-6:
-        raise InvalidInputError(f"quaternion ({x}, {y}, {z}, {w}) is zero or non-finite")
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+        raise InvalidInputError(f"quaternion ({q.x}, {q.y}, {q.z}, {q.w}) is zero or non-finite")
+    return pin.Quaternion(q.w / norm, q.x / norm, q.y / norm, q.z / norm).toRotationMatrix()
 
 
 def frame_target(msg: TrunkTarget | EndEffectorTarget) -> FrameTarget:

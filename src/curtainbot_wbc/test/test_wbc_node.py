@@ -7,6 +7,7 @@ import math
 import time
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -24,18 +25,8 @@ RATE = 100.0  # [Hz] lighter than the 500 Hz default on a shared 2-core machine
 
 def _pose(msg, placement) -> None:
     msg.position.x, msg.position.y, msg.position.z = (float(v) for v in placement.translation)
-    w, x, y, z = _quaternion(placement.rotation)
-    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
-
-
-def _quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
-    w = math.sqrt(max(0.0, 1.0 + np.trace(rotation))) / 2.0
-    return (
-        w,
-        (rotation[2, 1] - rotation[1, 2]) / (4 * w),
-        (rotation[0, 2] - rotation[2, 0]) / (4 * w),
-        (rotation[1, 0] - rotation[0, 1]) / (4 * w),
-    )
+    q = pin.Quaternion(placement.rotation)
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = q.x, q.y, q.z, q.w
 
 
 class InputPublisher:
