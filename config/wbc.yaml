@@ -27,7 +27,7 @@ normal_force_max: 15000.0      # [N]
 contact_damping: 20.0          # [1/s] stance-foot velocity damping (acceleration = -k v)
 limit_horizon: 0.05            # [s] horizon over which position / velocity limits become acceleration bounds
 regularization: 1.0e-6         # [-] Tikhonov term: every level's Hessian positive definite and well conditioned (1e-9 made daqp report false infeasibility on saturated levels)
-integration_leak: 0.02         # [-] per cycle, pulls the integrated desired joint state towards the measured one
+integration_leak: 0.1          # [-] per cycle, pulls the integrated desired joint state towards the measured one (0.02 let the arm oscillate on its hydraulic resonance in the closed-loop simulation; 0.1 tracks the ee to < 1 mm)
 
 tasks:
   end_effector:                # ee_link pose (6D) in odom

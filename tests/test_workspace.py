@@ -44,6 +44,7 @@ JAZZY_PACKAGES = {
     "sensor_msgs",
     "nav_msgs",
     "diagnostic_msgs",
+    "rosgraph_msgs",
     "std_srvs",
     "action_msgs",
     "rclpy",

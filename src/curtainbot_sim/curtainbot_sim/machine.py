@@ -1,0 +1,259 @@
+"""The simulated machine: MuJoCo's rigid-body physics driven by the simulated motion controller.
+
+The actuator layer is `curtainbot_hydraulics.SimulatedMotionController` (the other side of
+the driver's CAN protocol, with the servo-valve and chamber-pressure model) with MuJoCo as
+its plant: every physics step the plant measures each cylinder's extension and rod
+velocity from MuJoCo's joints through the cylinder geometry (`CylinderSet`: law of
+cosines, dL/dq), the controller runs its loops for one step, and the piston forces go to
+the joints as torques tau_j = sum_c dL_c/dq_j F_c. Frames in, frames out, no bus
+and no ROS: the node moves them (sim_node.py).
+
+At t = 0 the robot stands on its feet with the chamber pressures that hold it (static
+equilibrium with the least-norm contact forces), so that nothing sags while the driver
+enables; the panel waits on its rack (a weld) until the suction catches it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from curtainbot_hydraulics.bus_layout import BusLayout
+from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.servo_valve_model import ServoParameters
+from curtainbot_hydraulics.simulated_controller import ControllerTiming, Frame, SimulatedMotionController
+from curtainbot_model.config import RobotConfig
+from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_here
+from curtainbot_sim.sim_config import SimConfig
+
+
+@dataclass(frozen=True)
+class Pose:
+    position: np.ndarray  # [m] in odom
+    quaternion: np.ndarray  # (w, x, y, z), MuJoCo's order
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
+
+
+class MujocoPlant:
+    """MuJoCo as the controller's mechanical plant (the `RodPlant` interface): rod extensions
+    and velocities measured through the cylinder geometry, piston forces applied as joint torques."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, scene: Scene, cylinders: CylinderSet) -> None:
+        self.model, self.data = model, data
+        self.cylinders = cylinders
+        self._qpos, self._dof = scene.joint_qpos, scene.joint_dof
+        self._joint_of_cylinder = cylinders.joint_index
+        self._joint_count = len(cylinders.joint_names)
+        self.measure()
+
+    def measure(self) -> None:
+        lengths, self.arms = self.cylinders.lengths_and_moment_arms(self.data.qpos[self._qpos])
+        self.extension = lengths - self.cylinders.retracted_length
+        self.velocity = self.arms * self.data.qvel[self._dof][self._joint_of_cylinder]
+
+    def step(self, force: np.ndarray, dt: float) -> None:
+        """One MuJoCo step (dt is the model's timestep) with piston forces `force` [N]."""
+        torques = np.bincount(self._joint_of_cylinder, self.arms * force, self._joint_count)
+        self.data.qfrc_applied[self._dof] = torques
+        mujoco.mj_step(self.model, self.data)
+        self.measure()
+
+
+class SimulatedMachine:
+    """The robot in MuJoCo with its 30 cylinders behind the simulated motion controller."""
+
+    def __init__(
+        self,
+        robot: RobotConfig,
+        sim: SimConfig,
+        codec: Codec,
+        layout: BusLayout,
+        initial: InitialState,
+        *,
+        with_panel: bool = True,
+        mount: Mount | None = None,
+        feedback_rate: float = 200.0,
+    ) -> None:
+        self.robot = robot
+        self.sim = sim
+        self.scene: Scene = build_scene(robot, sim, with_panel=with_panel, mount=mount)
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        self.mount = mount
+        self.cylinders = CylinderSet(robot)
+        self._joint_of_cylinder = self.cylinders.joint_index
+        self._joint_count = len(robot.joint_names)
+        self._qpos = self.scene.joint_qpos
+        self._dof = self.scene.joint_dof
+        self._panel_offset = np.asarray(robot.payload_com_in_ee, dtype=float)
+        self.suction = False
+        self._set_initial_state(initial)
+        self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
+        holding = self._static_cylinder_forces(self.plant.arms)
+        servo = ServoParameters(
+            valve_bandwidth=sim.servo.valve_bandwidth,
+            position_gain=sim.servo.position_gain,
+            deadband=sim.servo.deadband,
+            force_gain=sim.servo.force_gain,
+        )
+        timing = ControllerTiming(feedback_rate=feedback_rate, physics_step=sim.physics.timestep)
+        self.controller = SimulatedMotionController(
+            robot,
+            codec,
+            layout,
+            self.plant.extension,
+            plant=self.plant,
+            timing=timing,
+            servo=servo,
+            load_force=holding,
+        )
+
+    # Set-up --------------------------------------------------------------------------------
+    def _set_initial_state(self, initial: InitialState) -> None:
+        qpos = self.data.qpos
+        qpos[0:3] = initial.base_position
+        qpos[3:7] = yaw_quaternion(initial.base_yaw)
+        qpos[self._qpos] = initial.joint_positions
+        mujoco.mj_forward(self.model, self.data)
+        if self.scene.has_panel:
+            ee = self.ee_pose()
+            rotation = self.data.xmat[self.scene.ee_body].reshape(3, 3)
+            a = self.scene.panel_qpos
+            qpos[a : a + 3] = ee.position + rotation @ self._panel_offset
+            qpos[a + 3 : a + 7] = ee.quaternion
+            mujoco.mj_forward(self.model, self.data)
+            weld_here(self.model, self.data, self.scene.equality["rack"])
+
+    def _foot_jacobians(self) -> np.ndarray:
+        """Translational Jacobians (6 x 3 x nv) at the feet's ground contact points."""
+        radius = self.robot.legs[0].foot_radius
+        jacobians = np.zeros((len(self.scene.foot_bodies), 3, self.model.nv))
+        for k, body in enumerate(self.scene.foot_bodies):
+            point = self.data.xpos[body] - np.array([0.0, 0.0, radius])
+            mujoco.mj_jac(self.model, self.data, jacobians[k], None, point, body)
+        return jacobians
+
+    def _static_cylinder_forces(self, arms: np.ndarray) -> np.ndarray:
+        """Cylinder forces [N] that hold the start pose: base rows balanced by the least-norm
+        foot forces, joint torques from the rest, each joint's torque shared by its cylinders
+        in proportion to their moment arms (least norm)."""
+        mujoco.mj_forward(self.model, self.data)
+        gravity = self.data.qfrc_bias.copy()  # at zero velocity: gravity only
+        jacobians = self._foot_jacobians()
+        stacked = jacobians.reshape(-1, self.model.nv)  # (18, nv)
+        forces = np.linalg.lstsq(stacked[:, :6].T, gravity[:6], rcond=None)[0]
+        torques = gravity[self._dof] - stacked[:, self._dof].T @ forces
+        share = np.bincount(self._joint_of_cylinder, arms * arms, self._joint_count)
+        return arms * (torques / share)[self._joint_of_cylinder]
+
+    # Measurements --------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        return self.data.qpos[self._qpos].copy()
+
+    @property
+    def joint_velocities(self) -> np.ndarray:
+        return self.data.qvel[self._dof].copy()
+
+    @property
+    def cylinder_extensions(self) -> np.ndarray:
+        return self.controller.extension.copy()
+
+    @property
+    def cylinder_forces(self) -> np.ndarray:
+        return self.controller.force.copy()
+
+    def _pose(self, body: int) -> Pose:
+        return Pose(self.data.xpos[body].copy(), self.data.xquat[body].copy())
+
+    def base_pose(self) -> Pose:
+        return self._pose(self.scene.base_body)
+
+    def base_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """Linear and angular velocity of base_link in base_link (nav_msgs/Odometry's child frame)."""
+        rotation = self.data.xmat[self.scene.base_body].reshape(3, 3)
+        return rotation.T @ self.data.qvel[0:3], self.data.qvel[3:6].copy()
+
+    def ee_pose(self) -> Pose:
+        return self._pose(self.scene.ee_body)
+
+    def panel_pose(self) -> Pose | None:
+        return self._pose(self.scene.panel_body) if self.scene.has_panel else None
+
+    def foot_positions(self) -> np.ndarray:
+        """leg<i>_foot centres [m] in odom (6 x 3)."""
+        return self.data.xpos[self.scene.foot_bodies].copy()
+
+    def foot_contact_forces(self) -> np.ndarray:
+        """Normal contact force [N] on each foot (sum over its contacts)."""
+        forces = np.zeros(len(self.scene.foot_bodies))
+        body_of_geom = self.model.geom_bodyid
+        wrench = np.zeros(6)
+        for i in range(self.data.ncon):
+            contact = self.data.contact[i]
+            for k, body in enumerate(self.scene.foot_bodies):
+                if body_of_geom[contact.geom1] == body or body_of_geom[contact.geom2] == body:
+                    mujoco.mj_contactForce(self.model, self.data, i, wrench)
+                    forces[k] += wrench[0]
+        return forces
+
+    # Panel holders -------------------------------------------------------------------------
+    def _panel_error(self, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:
+        """Position [m] / angle [rad] of the panel from where it sits when held at (position, rotation)."""
+        panel = self.panel_pose()
+        expected = position + rotation @ self._panel_offset
+        panel_rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(panel_rotation, panel.quaternion)
+        relative = rotation.T @ panel_rotation.reshape(3, 3)
+        angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(relative) - 1.0))))
+        return float(np.linalg.norm(panel.position - expected)), angle
+
+    def set_suction(self, on: bool) -> str | None:
+        """Switch the suction cup; returns what happened to the panel, if anything."""
+        if not self.scene.has_panel or on == self.suction:
+            self.suction = on
+            return None
+        self.suction = on
+        eq = self.scene.equality
+        active = self.data.eq_active
+        if on:
+            ee = self.ee_pose()
+            rotation = self.data.xmat[self.scene.ee_body].reshape(3, 3)
+            distance, angle = self._panel_error(ee.position, rotation)
+            if distance > self.sim.panel.capture_distance or angle > math.radians(5.0):
+                return f"suction on, but the panel is {distance * 1000:.0f} mm / {math.degrees(angle):.1f} deg away"
+            weld_here(self.model, self.data, eq["suction"])
+            active[eq["suction"]] = 1
+            active[eq["rack"]] = 0
+            active[eq["mount"]] = 0
+            return "panel picked"
+        was_held = bool(active[eq["suction"]])
+        active[eq["suction"]] = 0
+        if not was_held:
+            return None
+        if self.mount is not None:
+            distance, angle = self._panel_error(self.mount.position, self.mount.rotation)
+            if distance <= self.sim.panel.capture_distance and angle <= math.radians(5.0):
+                weld_here(self.model, self.data, eq["mount"])
+                active[eq["mount"]] = 1
+                return f"panel mounted {distance * 1000:.1f} mm / {math.degrees(angle):.2f} deg from its mark"
+        return "panel released away from any mount: it falls"
+
+    # Stepping ------------------------------------------------------------------------------
+    def receive(self, frames: list[Frame]) -> None:
+        self.controller.receive_frames(frames)
+
+    def advance(self, dt: float) -> list[Frame]:
+        """Run controller and physics for dt [s] (whole physics steps); return the frames sent."""
+        return self.controller.advance(dt)

@@ -1,0 +1,228 @@
+"""The MuJoCo scene: the robot from the same generated URDF as Pinocchio's, on a floor,
+with the panel as a free body and the installation fixtures.
+
+The robot is the URDF that `curtainbot_model.urdf_generator` builds from config/robot.yaml
+(so dimensions, inertias and joint ranges are the controller's), compiled by MuJoCo with
+static links kept (leg<i>_foot, ee_link stay bodies) and a free joint on base_link. Added
+here: the floor (flat, rough height field or one step), the panel (a free box with the
+WBC's plate mass), three weld constraints that move the panel between holders - `rack`
+(where it waits to be picked, active at start), `suction` (ee_link, switched by the
+suction command) and `mount` (the clips at its mark, caught at release) - and the mount
+surface of the task: a wall, a ceiling or a floor slab `fixture_gap` beyond the panel's
+face at its mark. Collision groups: robot geoms (1) touch the floor; the panel (2)
+touches the floor and the fixtures, never the robot.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from curtainbot_model.config import RobotConfig
+from curtainbot_model.urdf_generator import build_urdf
+from curtainbot_sim.exceptions import SceneError
+from curtainbot_sim.sim_config import SimConfig
+
+ROBOT_GROUP, PANEL_GROUP = 1, 2
+FLOOR_SIZE = 30.0  # [m] half extent of the floor
+
+
+class MountKind(enum.IntEnum):
+    """Where a panel goes; the values are InstallPanel.Goal's task constants."""
+
+    WALL = 0
+    CEILING = 1
+    FLOOR = 2
+
+
+@dataclass(frozen=True)
+class Mount:
+    """The panel's mark: ee_link's pose at release in odom (as the InstallPanel goal gives it)."""
+
+    kind: MountKind
+    position: np.ndarray
+    rotation: np.ndarray
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """The machine at t = 0: base_link pose in odom and the joint positions (robot order)."""
+
+    base_position: np.ndarray
+    base_yaw: float
+    joint_positions: np.ndarray
+
+
+@dataclass
+class Scene:
+    """A compiled model and the indices the machine needs (robot joint order throughout)."""
+
+    model: mujoco.MjModel
+    joint_qpos: np.ndarray  # qpos address of each robot joint
+    joint_dof: np.ndarray  # dof address of each robot joint
+    base_body: int
+    ee_body: int
+    foot_bodies: np.ndarray
+    panel_body: int = -1
+    panel_qpos: int = -1
+    equality: dict[str, int] = field(default_factory=dict)  # rack, suction, mount
+
+    @property
+    def has_panel(self) -> bool:
+        return self.panel_body >= 0
+
+
+def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec.from_string(build_urdf(robot))
+    spec.compiler.fusestatic = False  # keep leg<i>_foot and ee_link as bodies
+    spec.compiler.discardvisual = True
+    spec.option.timestep = sim.physics.timestep
+    spec.option.integrator = {
+        "euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    }[sim.physics.integrator]
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.body("base_link").add_freejoint(name="base_link")
+    for joint in robot.joint_names:
+        spec.joint(joint).damping = [sim.physics.joint_damping, 0.0, 0.0]  # linear term only
+        spec.joint(joint).armature = sim.physics.joint_armature
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = ROBOT_GROUP, ROBOT_GROUP
+        geom.friction = [sim.physics.ground_friction, 0.005, 0.0001]
+        geom.solref = list(sim.physics.contact_solref)
+    return spec
+
+
+def _add_floor(spec: mujoco.MjSpec, sim: SimConfig) -> None:
+    floor = sim.floor
+    common = {
+        "contype": ROBOT_GROUP | PANEL_GROUP,
+        "conaffinity": ROBOT_GROUP | PANEL_GROUP,
+        "friction": [sim.physics.ground_friction, 0.005, 0.0001],
+        "solref": list(sim.physics.contact_solref),
+    }
+    if floor.kind == "rough":
+        cells = int(round(2 * FLOOR_SIZE / floor.rough_cell)) + 1
+        spec.add_hfield(name="rough_floor", size=[FLOOR_SIZE, FLOOR_SIZE, floor.rough_amplitude, 0.1], nrow=cells, ncol=cells)
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="rough_floor", **common)
+        return
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_SIZE, FLOOR_SIZE, 0.1], **common)
+    if floor.kind == "stepped":
+        half_x = 0.5 * FLOOR_SIZE
+        spec.worldbody.add_geom(
+            name="step",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half_x, FLOOR_SIZE, 0.5 * floor.step_height],
+            pos=[floor.step_x + half_x, 0.0, 0.5 * floor.step_height],
+            **common,
+        )
+
+
+def _quat(rotation: np.ndarray) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=float).reshape(9))
+    return quat
+
+
+def _add_panel(spec: mujoco.MjSpec, robot: RobotConfig, sim: SimConfig, mount: Mount | None) -> None:
+    thickness, width, height = sim.panel.size
+    panel = spec.worldbody.add_body(name="panel")
+    panel.add_freejoint(name="panel")
+    panel.add_geom(
+        name="panel",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.5 * thickness, 0.5 * width, 0.5 * height],
+        mass=sim.panel.mass,
+        contype=PANEL_GROUP,
+        conaffinity=PANEL_GROUP,
+        friction=[0.5, 0.005, 0.0001],
+    )
+    for name, body1, body2, active in (
+        ("rack", "panel", "world", True),
+        ("suction", "ee_link", "panel", False),
+        ("mount", "panel", "world", False),
+    ):
+        spec.add_equality(
+            name=name,
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=body1,
+            name2=body2,
+            active=active,
+            solref=[0.005, 1.0],
+        )
+    if mount is not None:
+        # The mount surface: a slab fixture_gap beyond the panel's far face at its mark.
+        x_axis = mount.rotation[:, 0]
+        depth = 0.1
+        offset = robot.payload_com_in_ee[0] + 0.5 * thickness + sim.panel.fixture_gap + 0.5 * depth
+        spec.worldbody.add_geom(
+            name=f"{mount.kind.name.lower()}_fixture",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.5 * depth, 2.0, 2.0],
+            pos=(np.asarray(mount.position) + offset * x_axis).tolist(),
+            quat=_quat(mount.rotation).tolist(),
+            contype=PANEL_GROUP,
+            conaffinity=PANEL_GROUP,
+        )
+
+
+def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, mount: Mount | None = None) -> Scene:
+    """Compile the scene; the panel's holders are placed by `place_panel` once the start pose is set."""
+    if mount is not None and not with_panel:
+        raise SceneError("a mount fixture needs the panel")
+    spec = _robot_spec(robot, sim)
+    _add_floor(spec, sim)
+    if with_panel:
+        _add_panel(spec, robot, sim, mount)
+    model = spec.compile()
+    if sim.floor.kind == "rough":
+        rng = np.random.default_rng(sim.floor.seed)
+        nrow, ncol = int(model.hfield_nrow[0]), int(model.hfield_ncol[0])
+        model.hfield_data[:] = rng.uniform(0.0, 1.0, nrow * ncol)
+
+    def joint(name: str) -> int:
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    def body(name: str) -> int:
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+    scene = Scene(
+        model=model,
+        joint_qpos=np.array([model.jnt_qposadr[joint(n)] for n in robot.joint_names]),
+        joint_dof=np.array([model.jnt_dofadr[joint(n)] for n in robot.joint_names]),
+        base_body=body("base_link"),
+        ee_body=body("ee_link"),
+        foot_bodies=np.array([body(leg.foot_frame) for leg in robot.legs]),
+    )
+    if with_panel:
+        scene.panel_body = body("panel")
+        scene.panel_qpos = int(model.jnt_qposadr[joint("panel")])
+        scene.equality = {
+            name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name) for name in ("rack", "suction", "mount")
+        }
+    return scene
+
+
+def weld_here(model: mujoco.MjModel, data: mujoco.MjData, equality: int) -> None:
+    """Set a weld's relative pose to the bodies' current one, so that switching it on moves nothing.
+
+    MuJoCo's weld error is (x1 + R1 relpos) - (x2 + R2 anchor) and the axis of
+    q1^-1 q2 relquat (with the anchor at body2's origin)."""
+    body1, body2 = model.eq_obj1id[equality], model.eq_obj2id[equality]
+    x1, x2 = data.xpos[body1], data.xpos[body2]
+    r1 = data.xmat[body1].reshape(3, 3)
+    q1, q2 = data.xquat[body1], data.xquat[body2]
+    relquat = np.zeros(4)
+    q2_inverse = np.zeros(4)
+    mujoco.mju_negQuat(q2_inverse, q2)
+    mujoco.mju_mulQuat(relquat, q2_inverse, q1)
+    model.eq_data[equality, 0:3] = 0.0
+    model.eq_data[equality, 3:6] = r1.T @ (x2 - x1)
+    model.eq_data[equality, 6:10] = relquat
+    model.eq_data[equality, 10] = 1.0

@@ -1,0 +1,253 @@
+"""The `machine` process: the simulated machine and the hydraulics driver, two nodes on one executor.
+
+python-can's `virtual` bus connects buses of one process only, so the simulated machine
+(MuJoCo + the simulated motion controller) and the real driver node share a process; the
+planner and the WBC run in their own processes over DDS, as on the robot.
+
+Time: the simulation owns it. Every `publish_period` of physics it publishes /clock and
+base_state; every node of the graph runs with use_sim_time, and the driver's own clock
+(timeouts, watchdog, heartbeats) is the simulation's time too, so the graph behaves the
+same at any real-time factor. The physics waits while the newest joint_commands is older
+than `max_command_lag` (once the WBC has spoken): a slow WBC process slows the run down
+instead of leaving the machine without commands, as a real control cycle would not.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from curtainbot_hydraulics.bus_layout import build_layout
+from curtainbot_hydraulics.can_bus import CanBusSet
+from curtainbot_hydraulics.can_database import default_database_path
+from curtainbot_hydraulics.codec import Codec
+from curtainbot_hydraulics.driver_config import DriverConfig
+from curtainbot_hydraulics.exceptions import BusError, HydraulicsError
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
+from curtainbot_sim.exceptions import SimError
+from curtainbot_sim.machine import SimulatedMachine
+from curtainbot_sim.scenarios import carry_arm_positions, config_file, initial_state, load_scenarios
+from curtainbot_sim.sim_config import load_sim_config
+
+
+def _stamp(seconds: float):
+    from builtin_interfaces.msg import Time
+
+    nanoseconds = int(round(seconds * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def _fill_pose(msg, position, quaternion_wxyz) -> None:
+    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in position)
+    w, x, y, z = (float(v) for v in quaternion_wxyz)
+    msg.orientation.w, msg.orientation.x, msg.orientation.y, msg.orientation.z = w, x, y, z
+
+
+class SimulationNode(Node):
+    """Steps the SimulatedMachine, moves its CAN frames, publishes time and ground truth."""
+
+    def __init__(self, driver_config: DriverConfig, *, context=None) -> None:
+        super().__init__("simulation", context=context)
+        sim_path = self.declare_parameter("sim_config", "").value or str(config_file("sim.yaml", "curtainbot_sim"))
+        scenarios_path = self.declare_parameter("scenarios", "").value or str(
+            config_file("scenarios.yaml", "curtainbot_sim")
+        )
+        scenario_name = self.declare_parameter("scenario", "wall_walking").value
+        robot_path = self.declare_parameter("robot_config", "").value or str(default_config_path())
+        self.sim = load_sim_config(sim_path)
+        scenarios = load_scenarios(scenarios_path)
+        if scenario_name not in scenarios:
+            raise SimError(f"unknown scenario {scenario_name!r}; {Path(scenarios_path).name} has {', '.join(scenarios)}")
+        scenario = scenarios[scenario_name]
+        self.sim = self.sim.with_floor(scenario.floor)
+        timing = self.sim.timing
+        self.real_time_factor = float(self.declare_parameter("real_time_factor", timing.real_time_factor).value)
+        self.max_command_lag = float(self.declare_parameter("max_command_lag", timing.max_command_lag).value)
+        robot = load_robot_config(robot_path)
+        codec = Codec.from_file(driver_config.dbc_file or default_database_path())
+        layout = build_layout(driver_config.layout, robot.cylinder_names, driver_config.bitrate, driver_config.fd)
+        self.machine = SimulatedMachine(
+            robot,
+            self.sim,
+            codec,
+            layout,
+            initial_state(robot, scenario, carry_arm_positions()),
+            with_panel=scenario.with_panel,
+            mount=scenario.mount,
+            feedback_rate=driver_config.feedback_rate,
+        )
+        self.buses = CanBusSet(
+            driver_config.interface,
+            driver_config.channels,
+            driver_config.bitrate,
+            driver_config.fd,
+            driver_config.data_bitrate,
+            0.05,
+            1.0,
+            threaded=False,  # polled once per step: no receive threads next to the driver's
+        )
+        failures = self.buses.open(0.0)
+        if failures:
+            raise BusError(f"simulated machine cannot open its buses: {failures}")
+        self.period = timing.publish_period
+        self.truth_every = max(1, round(timing.ground_truth_period / self.period))
+        self.steps = 0
+        self.last_command_stamp = -math.inf
+        self.waits = 0  # steps deferred by the command-lag gate
+        self.events: list[str] = []
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.base_pub = self.create_publisher(Odometry, "base_state", qos)
+        self.ee_pub = self.create_publisher(PoseStamped, "sim/ee_pose", 10)
+        self.panel_pub = self.create_publisher(PoseStamped, "sim/panel_pose", 10)
+        self.feet_pub = self.create_publisher(PoseArray, "sim/foot_positions", 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(JointCommand, "joint_commands", self._command_callback, qos)
+        self.create_subscription(EndEffectorTarget, "end_effector_target", self._target_callback, qos)
+        self._odometry = Odometry()
+        self._odometry.header.frame_id = "odom"
+        self._odometry.child_frame_id = "base_link"
+        self.wall_start = time.monotonic()
+        self.sim_start = self.machine.time
+        # Wall-clock timers: this node is the clock of the graph (use_sim_time would stall it).
+        steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+        self.create_timer(self.period, self.step_callback, clock=steady)
+        self.create_timer(1.0, self.diagnostics_callback, clock=steady)
+        self.get_logger().info(
+            f"scenario {scenario_name}: {scenario.description} (floor {self.sim.floor.kind}, "
+            f"real-time factor at most {self.real_time_factor or 'unbounded'})"
+        )
+        self._publish(force_truth=True)
+
+    # Inputs --------------------------------------------------------------------------------
+    def _command_callback(self, msg: JointCommand) -> None:
+        self.last_command_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+    def _target_callback(self, msg: EndEffectorTarget) -> None:
+        event = self.machine.set_suction(bool(msg.suction_on))
+        if event:
+            self.events.append(f"t={self.machine.time:.2f} s: {event}")
+            self.get_logger().info(event)
+
+    # Stepping ------------------------------------------------------------------------------
+    def _may_step(self) -> bool:
+        now = self.machine.time
+        if self.real_time_factor > 0.0:
+            allowed = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
+            if now > allowed:
+                return False
+        if self.max_command_lag > 0.0 and self.last_command_stamp > -math.inf:
+            if self.last_command_stamp < now - self.max_command_lag:
+                self.waits += 1
+                return False
+        return True
+
+    def step_callback(self) -> None:
+        if not self._may_step():
+            return
+        received = self.buses.drain()
+        self.machine.receive([f[:3] for f in received if not f.is_error_frame])
+        for channel, frame_id, data in self.machine.advance(self.period):
+            try:
+                self.buses.send(channel, frame_id, data)
+            except BusError as error:
+                self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        self.steps += 1
+        self._publish()
+
+    def _publish(self, force_truth: bool = False) -> None:
+        machine = self.machine
+        stamp = _stamp(machine.time)
+        self.clock_pub.publish(Clock(clock=stamp))
+        odometry = self._odometry
+        odometry.header.stamp = stamp
+        base = machine.base_pose()
+        _fill_pose(odometry.pose.pose, base.position, base.quaternion)
+        linear, angular = machine.base_twist()
+        twist = odometry.twist.twist
+        twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
+        twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
+        self.base_pub.publish(odometry)
+        if not force_truth and self.steps % self.truth_every:
+            return
+        for publisher, pose in ((self.ee_pub, machine.ee_pose()), (self.panel_pub, machine.panel_pose())):
+            if pose is None:
+                continue
+            msg = PoseStamped()
+            msg.header.stamp, msg.header.frame_id = stamp, "odom"
+            _fill_pose(msg.pose, pose.position, pose.quaternion)
+            publisher.publish(msg)
+        feet = PoseArray()
+        feet.header.stamp, feet.header.frame_id = stamp, "odom"
+        for position in machine.foot_positions():
+            pose = Pose()
+            _fill_pose(pose, position, (1.0, 0.0, 0.0, 0.0))
+            feet.poses.append(pose)
+        self.feet_pub.publish(feet)
+
+    def diagnostics_callback(self) -> None:
+        wall = time.monotonic() - self.wall_start
+        factor = (self.machine.time - self.sim_start) / wall if wall > 0 else 0.0
+        status = DiagnosticStatus(name="simulation", hardware_id="mujoco", level=DiagnosticStatus.OK)
+        status.message = f"sim time {self.machine.time:.2f} s, real-time factor {factor:.2f}"
+        status.values = [
+            KeyValue(key="sim_time", value=f"{self.machine.time:.3f}"),
+            KeyValue(key="real_time_factor", value=f"{factor:.3f}"),
+            KeyValue(key="command_lag_waits", value=str(self.waits)),
+            KeyValue(key="suction", value=str(self.machine.suction)),
+            KeyValue(key="panel_events", value="; ".join(self.events[-5:])),
+        ]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = _stamp(self.machine.time)
+        self.diagnostics_pub.publish(msg)
+
+    def destroy_node(self) -> None:
+        self.buses.close()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    """Console script `machine`: the simulated machine and the hydraulics driver in one executor."""
+    from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+
+    rclpy.init(args=args)
+    nodes = []
+    driver = None
+    try:
+        simulation_clock = []  # the driver's steady clock is the simulation's time
+        driver = HydraulicsDriverNode(steady_clock=lambda: simulation_clock[0].machine.time if simulation_clock else 0.0)
+        nodes.append(driver)
+        simulation = SimulationNode(driver.config)
+        simulation_clock.append(simulation)
+        nodes.append(simulation)
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (HydraulicsError, SimError) as error:
+        print(f"machine: {error}")
+        raise SystemExit(1) from error
+    finally:
+        if driver is not None:
+            driver.shutdown()
+        for node in reversed(nodes):
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()
