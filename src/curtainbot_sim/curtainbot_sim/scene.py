@@ -79,6 +79,7 @@ def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_string(build_urdf(robot))
     spec.compiler.fusestatic = False  # keep leg<i>_foot and ee_link as bodies
     spec.compiler.discardvisual = True
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE  # the URDF's inertials only
     spec.option.timestep = sim.physics.timestep
     spec.option.integrator = {
         "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -108,7 +109,15 @@ def _add_floor(spec: mujoco.MjSpec, sim: SimConfig) -> None:
     }
     if floor.kind == "rough":
         cells = int(round(2 * FLOOR_SIZE / floor.rough_cell)) + 1
-        spec.add_hfield(name="rough_floor", size=[FLOOR_SIZE, FLOOR_SIZE, floor.rough_amplitude, 0.1], nrow=cells, ncol=cells)
+        heights = np.random.default_rng(floor.seed).uniform(0.0, 1.0, cells * cells)
+        heights[[0, 1]] = 0.0, 1.0  # the full amplitude is used
+        spec.add_hfield(
+            name="rough_floor",
+            size=[FLOOR_SIZE, FLOOR_SIZE, floor.rough_amplitude, 0.1],
+            nrow=cells,
+            ncol=cells,
+            userdata=heights.tolist(),
+        )
         spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="rough_floor", **common)
         return
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_SIZE, FLOOR_SIZE, 0.1], **common)
@@ -131,13 +140,22 @@ def _quat(rotation: np.ndarray) -> np.ndarray:
 
 def _add_panel(spec: mujoco.MjSpec, robot: RobotConfig, sim: SimConfig, mount: Mount | None) -> None:
     thickness, width, height = sim.panel.size
-    panel = spec.worldbody.add_body(name="panel")
+    mass = sim.panel.mass
+    panel = spec.worldbody.add_body(
+        name="panel",
+        mass=mass,
+        inertia=[
+            mass / 12.0 * (width**2 + height**2),
+            mass / 12.0 * (thickness**2 + height**2),
+            mass / 12.0 * (thickness**2 + width**2),
+        ],
+        explicitinertial=True,
+    )
     panel.add_freejoint(name="panel")
     panel.add_geom(
         name="panel",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[0.5 * thickness, 0.5 * width, 0.5 * height],
-        mass=sim.panel.mass,
         contype=PANEL_GROUP,
         conaffinity=PANEL_GROUP,
         friction=[0.5, 0.005, 0.0001],
@@ -154,7 +172,8 @@ def _add_panel(spec: mujoco.MjSpec, robot: RobotConfig, sim: SimConfig, mount: M
             name1=body1,
             name2=body2,
             active=active,
-            solref=[0.005, 1.0],
+            solref=[0.002, 1.0],  # stiff: the panel may not sag on its holder (2 physics steps)
+            solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
         )
     if mount is not None:
         # The mount surface: a slab fixture_gap beyond the panel's far face at its mark.
@@ -181,10 +200,6 @@ def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, 
     if with_panel:
         _add_panel(spec, robot, sim, mount)
     model = spec.compile()
-    if sim.floor.kind == "rough":
-        rng = np.random.default_rng(sim.floor.seed)
-        nrow, ncol = int(model.hfield_nrow[0]), int(model.hfield_ncol[0])
-        model.hfield_data[:] = rng.uniform(0.0, 1.0, nrow * ncol)
 
     def joint(name: str) -> int:
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
