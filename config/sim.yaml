@@ -35,4 +35,5 @@ timing:
   publish_period: 0.002        # [s] /clock and base_state (the WBC's period)
   ground_truth_period: 0.01    # [s] /sim/ee_pose, /sim/panel_pose, /sim/foot_positions
   max_command_lag: 0.006       # [s] the physics waits when the newest joint_commands is older than this (0: never)
+  max_target_lag: 0.03         # [s] ... or the planner's newest end_effector_target (it streams at 100 Hz)
   real_time_factor: 1.0        # [-] at most this fast (0: as fast as the machine can)

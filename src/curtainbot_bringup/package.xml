@@ -11,6 +11,11 @@
   <exec_depend>curtainbot_wbc</exec_depend>
   <exec_depend>curtainbot_planner</exec_depend>
   <exec_depend>curtainbot_hydraulics</exec_depend>
+  <exec_depend>curtainbot_sim</exec_depend>
+  <exec_depend>curtainbot_bags</exec_depend>
+  <exec_depend>curtainbot_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -22,5 +22,10 @@ setup(
     description="CurtainBot bringup: one description per graph, launch files for the robot's PC, the run_graph runner.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["run_graph = curtainbot_bringup.run_graph:main"]},
+    entry_points={
+        "console_scripts": [
+            "run_graph = curtainbot_bringup.run_graph:main",
+            "run_scenario = curtainbot_bringup.scenario_runner:main",
+        ]
+    },
 )

@@ -57,6 +57,7 @@ class TimingConfig:
     publish_period: float = 0.002
     ground_truth_period: float = 0.01
     max_command_lag: float = 0.006
+    max_target_lag: float = 0.03
     real_time_factor: float = 1.0
 
 
@@ -126,8 +127,9 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
             raise SimConfigError(f"{where} must be positive, got {value}")
     if config.timing.publish_period < config.physics.timestep:
         raise SimConfigError("timing.publish_period must be at least physics.timestep")
-    if config.timing.real_time_factor < 0.0 or config.timing.max_command_lag < 0.0:
-        raise SimConfigError("timing.real_time_factor and timing.max_command_lag must not be negative")
+    timing = config.timing
+    if min(timing.real_time_factor, timing.max_command_lag, timing.max_target_lag) < 0.0:
+        raise SimConfigError("timing.real_time_factor, max_command_lag and max_target_lag must not be negative")
     return config
 
 

@@ -8,8 +8,9 @@ Time: the simulation owns it. Every `publish_period` of physics it publishes /cl
 base_state; every node of the graph runs with use_sim_time, and the driver's own clock
 (timeouts, watchdog, heartbeats) is the simulation's time too, so the graph behaves the
 same at any real-time factor. The physics waits while the newest joint_commands is older
-than `max_command_lag` (once the WBC has spoken): a slow WBC process slows the run down
-instead of leaving the machine without commands, as a real control cycle would not.
+than `max_command_lag`, or the planner's newest end_effector_target older than
+`max_target_lag` (once each has spoken): a starved WBC or planner process slows the run
+down instead of leaving the machine without commands, as a real control cycle would not.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class SimulationNode(Node):
         scenarios_path = self.declare_parameter("scenarios", "").value or str(
             config_file("scenarios.yaml", "curtainbot_sim")
         )
-        scenario_name = self.declare_parameter("scenario", "wall_walking").value
+        scenario_name = self.declare_parameter("scenario", "stand").value
         robot_path = self.declare_parameter("robot_config", "").value or str(default_config_path())
         self.sim = load_sim_config(sim_path)
         scenarios = load_scenarios(scenarios_path)
@@ -74,6 +75,7 @@ class SimulationNode(Node):
         timing = self.sim.timing
         self.real_time_factor = float(self.declare_parameter("real_time_factor", timing.real_time_factor).value)
         self.max_command_lag = float(self.declare_parameter("max_command_lag", timing.max_command_lag).value)
+        self.max_target_lag = float(self.declare_parameter("max_target_lag", timing.max_target_lag).value)
         robot = load_robot_config(robot_path)
         codec = Codec.from_file(driver_config.dbc_file or default_database_path())
         layout = build_layout(driver_config.layout, robot.cylinder_names, driver_config.bitrate, driver_config.fd)
@@ -104,6 +106,7 @@ class SimulationNode(Node):
         self.truth_every = max(1, round(timing.ground_truth_period / self.period))
         self.steps = 0
         self.last_command_stamp = -math.inf
+        self.last_target_stamp = -math.inf
         self.waits = 0  # steps deferred by the command-lag gate
         self.events: list[str] = []
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
@@ -135,6 +138,7 @@ class SimulationNode(Node):
         self.last_command_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
     def _target_callback(self, msg: EndEffectorTarget) -> None:
+        self.last_target_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         event = self.machine.set_suction(bool(msg.suction_on))
         if event:
             self.events.append(f"t={self.machine.time:.2f} s: {event}")
@@ -147,8 +151,8 @@ class SimulationNode(Node):
             allowed = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
             if now > allowed:
                 return False
-        if self.max_command_lag > 0.0 and self.last_command_stamp > -math.inf:
-            if self.last_command_stamp < now - self.max_command_lag:
+        for lag, stamp in ((self.max_command_lag, self.last_command_stamp), (self.max_target_lag, self.last_target_stamp)):
+            if lag > 0.0 and stamp > -math.inf and stamp < now - lag:
                 self.waits += 1
                 return False
         return True

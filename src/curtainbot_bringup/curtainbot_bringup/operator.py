@@ -1,0 +1,170 @@
+"""The operator of a simulated run: enables the driver, sends the scenario's goal to the
+planner's action, follows its feedback and the simulation's clock, and says how it ended.
+rclpy, in the scenario runner's process; it talks to the graph only through its interfaces."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool
+
+from curtainbot_bringup.exceptions import GraphError
+from curtainbot_msgs.action import InstallPanel, TurnInPlace
+from curtainbot_msgs.msg import WbcStatus
+from curtainbot_sim.scenarios import Goal
+
+
+@dataclass
+class Progress:
+    sim_time: float = 0.0  # [s]
+    phase: str = ""
+    fraction: float = 0.0
+    position_error: float = math.nan  # [m] as the planner measures it
+    margin: float = math.nan  # [m] WBC support margin
+
+
+@dataclass
+class Outcome:
+    success: bool
+    message: str
+    result: dict = field(default_factory=dict)
+    goal_sent_at: float = math.nan  # [s] sim time
+    finished_at: float = math.nan
+
+
+def _time(stamp) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def install_goal(goal: Goal) -> InstallPanel.Goal:
+    message = InstallPanel.Goal()
+    message.task_type = int(goal.task)
+    message.panel_target.header.frame_id = "odom"
+    target = message.panel_target.pose
+    target.position.x, target.position.y, target.position.z = (float(v) for v in goal.target_position)
+    roll, pitch, yaw = goal.target_rpy
+    # Quaternion of R = Rz(yaw) Ry(pitch) Rx(roll).
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    target.orientation.w = cr * cp * cy + sr * sp * sy
+    target.orientation.x = sr * cp * cy - cr * sp * sy
+    target.orientation.y = cr * sp * cy + sr * cp * sy
+    target.orientation.z = cr * cp * sy - sr * sp * cy
+    message.panel_mass = float(goal.panel_mass)
+    vx, vy, wz = goal.walk_velocity
+    message.walk_while_installing = any(v != 0.0 for v in goal.walk_velocity)
+    message.walk_velocity.linear.x, message.walk_velocity.linear.y, message.walk_velocity.angular.z = vx, vy, wz
+    return message
+
+
+class Operator:
+    """An rclpy node of its own context that drives one run of the graph."""
+
+    def __init__(self, on_progress: Callable[[Progress], None] | None = None) -> None:
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = Node("scenario_operator", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.progress = Progress()
+        self.on_progress = on_progress
+        self.node.create_subscription(Clock, "/clock", self._clock, 10)
+        self.node.create_subscription(WbcStatus, "wbc_status", self._status, 10)
+        self.enable_client = self.node.create_client(SetBool, "enable")
+        self.install_client = ActionClient(self.node, InstallPanel, "install_panel")
+        self.turn_client = ActionClient(self.node, TurnInPlace, "turn_in_place")
+        self.wbc_seen = False
+
+    def _clock(self, msg: Clock) -> None:
+        self.progress.sim_time = _time(msg.clock)
+
+    def _status(self, msg: WbcStatus) -> None:
+        self.wbc_seen = True
+        self.progress.margin = msg.support_margin
+
+    def spin_for(self, seconds: float, check: Callable[[], None]) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+            check()
+
+    def _wait(self, condition: Callable[[], bool], timeout: float, what: str, check: Callable[[], None]) -> None:
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > end:
+                raise GraphError(f"timed out after {timeout:.0f} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.05)
+            check()
+
+    def _call(self, future, timeout: float, what: str, check: Callable[[], None]):
+        self._wait(future.done, timeout, what, check)
+        return future.result()
+
+    def enable(self, check: Callable[[], None], timeout: float = 60.0) -> None:
+        """Wait until the graph is up and the WBC commands, then enable the driver."""
+        self._wait(self.enable_client.service_is_ready, timeout, "the driver's enable service", check)
+        self._wait(lambda: self.wbc_seen, timeout, "the WBC's first status", check)
+        response = self._call(self.enable_client.call_async(SetBool.Request(data=True)), timeout, "enable", check)
+        if not response.success:
+            raise GraphError(f"the driver refused to enable: {response.message}")
+
+    def wait_sim_time(self, until: float, check: Callable[[], None], timeout: float) -> None:
+        self._wait(lambda: self.progress.sim_time >= until, timeout, f"sim time {until:.1f} s", check)
+
+    def run_goal(self, goal: Goal, time_limit: float, check: Callable[[], None], wall_timeout: float) -> Outcome:
+        """Send the goal and follow it to its result (or to the sim-time limit)."""
+        if goal.action == "stand":
+            start = self.progress.sim_time
+            self._wait(lambda: self.progress.sim_time >= start + time_limit, wall_timeout, "the stand", self._tick(check))
+            return Outcome(True, "stood", goal_sent_at=start, finished_at=self.progress.sim_time)
+        if goal.action == "install_panel":
+            client, message = self.install_client, install_goal(goal)
+        else:
+            client, message = self.turn_client, TurnInPlace.Goal(angle=float(goal.angle))
+        self._wait(client.server_is_ready, 60.0, f"the planner's {goal.action} action", check)
+        sent_at = self.progress.sim_time
+        handle = self._call(
+            client.send_goal_async(message, feedback_callback=self._feedback), 60.0, "the goal response", check
+        )
+        if not handle.accepted:
+            return Outcome(False, f"{goal.action} goal rejected by the planner", goal_sent_at=sent_at)
+        result_future = handle.get_result_async()
+        deadline = sent_at + time_limit
+        tick = self._tick(check)
+        self._wait(
+            lambda: result_future.done() or self.progress.sim_time > deadline, wall_timeout, "the goal's result", tick
+        )
+        if not result_future.done():
+            self._call(handle.cancel_goal_async(), 30.0, "the cancel", check)
+            return Outcome(False, f"no result within {time_limit:.0f} s of sim time", goal_sent_at=sent_at)
+        result = result_future.result().result
+        fields = {name: getattr(result, name) for name in result.get_fields_and_field_types()}
+        return Outcome(bool(result.success), result.message, fields, sent_at, self.progress.sim_time)
+
+    def _feedback(self, message) -> None:
+        feedback = message.feedback
+        self.progress.phase = getattr(feedback, "phase", "turning")
+        self.progress.fraction = feedback.progress
+        self.progress.position_error = getattr(feedback, "position_error", math.nan)
+
+    def _tick(self, check: Callable[[], None]) -> Callable[[], None]:
+        def tick() -> None:
+            check()
+            if self.on_progress is not None:
+                self.on_progress(self.progress)
+
+        return tick
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.executor.shutdown()
+        rclpy.shutdown(context=self.context)

@@ -1,0 +1,211 @@
+"""A scenario's pass/fail metrics from its bag: the paper's experiments as numbers.
+
+Plain functions of a read bag (curtainbot_bags.bag_reader) and the scenario; times are the
+messages' header stamps (sim time). Ground truth comes from the simulation's /sim/* topics,
+targets from the planner's streams, the rest from the graph's own topics. Each metric is
+{"name", "value", "unit", "bound", "pass"}: a name starting with `min_` must reach its bound,
+every other one must stay at or below it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from curtainbot_model.config import RobotConfig
+from curtainbot_sim.scenarios import Scenario
+
+GROUND_TRUTH_EE = "/sim/ee_pose"
+FEET = "/sim/foot_positions"
+TOUCHDOWN_SETTLE = 0.2  # [s] after touchdown before a stance foot's slip is counted
+FALL_HEIGHT = 0.5  # [m] base_link below this: the robot has fallen
+
+
+@dataclass(frozen=True)
+class Metric:
+    name: str
+    value: float
+    unit: str
+    bound: float
+
+    @property
+    def passed(self) -> bool:
+        if not math.isfinite(self.value):
+            return False
+        return self.value >= self.bound if self.name.startswith("min_") else self.value <= self.bound
+
+    def as_dict(self) -> dict:
+        value = self.value if math.isfinite(self.value) else None
+        return {"name": self.name, "value": value, "unit": self.unit, "bound": self.bound, "pass": self.passed}
+
+
+def _xyz(topic, prefix: str) -> np.ndarray:
+    return np.stack([topic.field(f"{prefix}.{axis}") for axis in "xyz"], axis=-1)
+
+
+def _quaternions(topic, prefix: str) -> np.ndarray:
+    """(N, 4) as (w, x, y, z), normalized."""
+    q = np.stack([topic.field(f"{prefix}.{axis}") for axis in "wxyz"], axis=-1)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _angle_between(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """Rotation angle [rad] between orientations, row by row."""
+    dot = np.abs(np.sum(qa * qb, axis=1))
+    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+def _tilt(q: np.ndarray) -> np.ndarray:
+    """Angle [rad] between base_link's z axis and odom's z."""
+    w, x, y, z = q.T
+    zz = 1.0 - 2.0 * (x * x + y * y)
+    return np.arccos(np.clip(zz, -1.0, 1.0))
+
+
+def _nearest(times: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Index of the last sample of `times` at or before each of `at` (the first one before it)."""
+    return np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 1)
+
+
+def _yaw(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q.T
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def common_metrics(bag, robot: RobotConfig, tilt_bound_deg: float) -> list[Metric]:
+    """Every run: stability margin, strokes, forces, no fall."""
+    status = bag["/wbc_status"]
+    margin = status.field("support_margin")
+    cylinders = bag["/cylinder_states"]
+    extension = cylinders.field("cylinders.extension")
+    force = cylinders.field("cylinders.force")
+    stroke = np.array([c.stroke for c in robot.cylinders])
+    push = np.array([c.max_push_force for c in robot.cylinders])
+    pull = np.array([c.max_pull_force for c in robot.cylinders])
+    outside = np.maximum(np.maximum(-extension, extension - stroke), 0.0)
+    ratio = np.where(force >= 0.0, force / push, -force / pull)
+    base = bag["/base_state"]
+    height = base.field("pose.pose.position.z")
+    tilt = _tilt(_quaternions(base, "pose.pose.orientation"))
+    return [
+        Metric("min_stability_margin", float(margin.min()), "m", 0.0),
+        Metric("max_cylinder_outside_stroke", float(outside.max()), "m", 0.0),
+        Metric("max_cylinder_force_ratio", float(ratio.max()), "-", 1.0),
+        Metric("min_base_height", float(height.min()), "m", FALL_HEIGHT),
+        Metric("max_trunk_tilt_deg", math.degrees(float(tilt.max())), "deg", tilt_bound_deg),
+    ]
+
+
+def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[Metric]:
+    """Docking accuracy against the ground truth, and how fast the trunk walked meanwhile."""
+    target = bag["/end_effector_target"]
+    target_t = target.stamp()
+    phases = np.array(target.field("phase"))
+    ee = bag[GROUND_TRUTH_EE]
+    ee_t = ee.stamp()
+    index = _nearest(target_t, ee_t)
+    position_error = np.linalg.norm(_xyz(ee, "pose.position") - _xyz(target, "pose.position")[index], axis=1)
+    angle_error = _angle_between(_quaternions(ee, "pose.orientation"), _quaternions(target, "pose.orientation")[index])
+    metrics = []
+    for phase in ("dock", "adjust"):
+        during = phases[index] == phase
+        if not during.any():
+            continue
+        metrics += [
+            Metric(f"{phase}_ee_position_rms", float(np.sqrt(np.mean(position_error[during] ** 2))), "m",
+                   bounds.get(f"{phase}_ee_position_rms", 0.005)),
+            Metric(f"{phase}_ee_orientation_rms_deg", math.degrees(float(np.sqrt(np.mean(angle_error[during] ** 2)))),
+                   "deg", bounds.get(f"{phase}_ee_orientation_rms_deg", 0.5)),
+        ]
+    released = np.flatnonzero(phases == "release")
+    goal = scenario.goal
+    if released.size:
+        at = _nearest(ee_t, np.array([target_t[released[0]]]))[0]
+        final = float(np.linalg.norm(_xyz(ee, "pose.position")[at] - goal.target_position))
+        goal_quaternion = _rotation_to_quaternion(goal.target_rotation)
+        final_angle = float(_angle_between(_quaternions(ee, "pose.orientation")[at : at + 1], goal_quaternion[None])[0])
+    else:
+        final = final_angle = math.nan
+    metrics += [
+        Metric("final_docking_error", final, "m", bounds.get("final_docking_error", 0.003)),
+        Metric("final_docking_orientation_error_deg", math.degrees(final_angle), "deg",
+               bounds.get("final_docking_orientation_error_deg", 0.5)),
+    ]
+    if "min_walk_speed_during_docking" in bounds:
+        base = bag["/base_state"]
+        base_t = base.stamp()
+        docking = (phases == "align") | (phases == "dock") | (phases == "adjust")
+        if docking.any():
+            t0, t1 = target_t[docking][0], target_t[docking][-1]
+            xy = _xyz(base, "pose.pose.position")[:, :2]
+            a, b = _nearest(base_t, np.array([t0, t1]))
+            speed = float(np.linalg.norm(xy[b] - xy[a]) / max(t1 - t0, 1e-9))
+        else:
+            speed = math.nan
+        metrics.append(Metric("min_walk_speed_during_docking", speed, "m/s", bounds["min_walk_speed_during_docking"]))
+    return metrics
+
+
+def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    quaternion = np.zeros(4)
+    mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(rotation, dtype=float).reshape(9))
+    return quaternion
+
+
+def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float) -> list[Metric]:
+    """Fixed-point turning: heading reached, base drift, stance-foot slip."""
+    base = bag["/base_state"]
+    base_t = base.stamp()
+    after = base_t >= sent_at
+    xy = _xyz(base, "pose.pose.position")[after, :2]
+    yaw = np.unwrap(_yaw(_quaternions(base, "pose.pose.orientation")[after]))
+    drift = float(np.linalg.norm(xy - xy[0], axis=1).max())
+    turned = float(yaw[-1] - yaw[0])
+    slip = max_stance_slip(bag)
+    return [
+        Metric("heading_error_deg", abs(math.degrees(turned - scenario.goal.angle)), "deg",
+               bounds.get("heading_error_deg", 1.0)),
+        Metric("max_base_drift", drift, "m", bounds.get("max_base_drift", 0.05)),
+        Metric("max_stance_foot_slip", slip, "m", bounds.get("max_stance_foot_slip", 0.01)),
+    ]
+
+
+def max_stance_slip(bag) -> float:
+    """Largest horizontal travel of a foot during a stance (from TOUCHDOWN_SETTLE after touchdown)."""
+    targets = bag["/swing_foot_targets"]
+    target_t = targets.stamp()
+    contact = np.array([[bool(foot.in_contact) for foot in message.feet] for message in targets.messages])
+    feet = bag[FEET]
+    feet_t = feet.stamp()
+    positions = np.array([[[p.position.x, p.position.y] for p in message.poses] for message in feet.messages])
+    in_contact = contact[_nearest(target_t, feet_t)]  # (N, 6) per ground-truth sample
+    worst = 0.0
+    for leg in range(in_contact.shape[1]):
+        flags = in_contact[:, leg]
+        edges = np.flatnonzero(np.diff(flags.astype(int))) + 1
+        starts = np.concatenate(([0], edges))
+        ends = np.concatenate((edges, [len(flags)]))
+        for start, end in zip(starts, ends, strict=True):
+            if not flags[start]:
+                continue
+            settled = np.flatnonzero(feet_t[start:end] >= feet_t[start] + TOUCHDOWN_SETTLE) + start
+            if settled.size < 2:
+                continue
+            path = positions[settled, leg]
+            worst = max(worst, float(np.linalg.norm(path - path[0], axis=1).max()))
+    return worst
+
+
+def scenario_metrics(bag, scenario: Scenario, robot: RobotConfig, success: bool, sent_at: float) -> list[Metric]:
+    bounds = scenario.bounds
+    metrics = [Metric("min_goal_succeeded", 1.0 if success else 0.0, "-", 1.0)]
+    metrics += common_metrics(bag, robot, bounds.get("max_trunk_tilt_deg", 5.0))
+    if scenario.goal.action == "install_panel":
+        metrics += install_metrics(bag, scenario, bounds)
+    elif scenario.goal.action == "turn_in_place":
+        metrics += turn_metrics(bag, scenario, bounds, sent_at)
+    return metrics

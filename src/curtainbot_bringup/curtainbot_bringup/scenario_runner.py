@@ -1,0 +1,165 @@
+"""`run_scenario`: one simulated run of the whole graph, from start to report.
+
+    run_scenario wall_walking --output runs
+
+starts the `sim` graph (the machine process with the scenario's world, wbc, planner, the
+bag recorder, the driver's CAN log) with run_graph's machinery, enables the driver, sends
+the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
+summary.json ({"scenario", "metrics": [...], "real_time_factor"}), report/ (the bag
+analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
+metric meets its bound, 1 when one misses, 2 when the run could not be made.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from curtainbot_bags.analysis import analyze_bag
+from curtainbot_bags.bag_reader import read_bag
+from curtainbot_bringup.exceptions import GraphError
+from curtainbot_bringup.graph import build_graph
+from curtainbot_bringup.operator import Operator, Outcome, Progress
+from curtainbot_bringup.runner import GraphRunner
+from curtainbot_bringup.scenario_metrics import Metric, scenario_metrics
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_sim.scenarios import config_file, load_scenarios
+
+SETTLE_TIME = 1.0  # [s] of sim time between enabling and the goal
+AFTER_TIME = 0.5  # [s] of sim time recorded after the result
+WALL_TIMEOUT_FACTOR = 30.0  # the run gives up after this many wall seconds per sim second of its limit
+
+
+@dataclass
+class ScenarioRun:
+    name: str
+    directory: Path
+    outcome: Outcome
+    metrics: list[Metric]
+    real_time_factor: float
+    report: dict
+
+    @property
+    def passed(self) -> bool:
+        return self.outcome.success and all(m.passed for m in self.metrics)
+
+    def table(self) -> str:
+        rows = [f"{'metric':40s} {'value':>12s} {'bound':>10s}  unit  pass"]
+        for m in self.metrics:
+            value = f"{m.value:.4g}" if math.isfinite(m.value) else "-"
+            rows.append(f"{m.name:40s} {value:>12s} {m.bound:>10.4g}  {m.unit:5s} {'yes' if m.passed else 'NO'}")
+        rows.append(f"{'real_time_factor':40s} {self.real_time_factor:>12.3f}")
+        return "\n".join(rows)
+
+
+class ProgressDisplay:
+    """One status line, rewritten in place on a terminal, every few seconds otherwise."""
+
+    def __init__(self, name: str, stream=sys.stdout) -> None:
+        self.name, self.stream = name, stream
+        self.tty = stream.isatty()
+        self.last = 0.0
+        self.start = time.monotonic()
+
+    def __call__(self, progress: Progress) -> None:
+        now = time.monotonic()
+        if now - self.last < (0.5 if self.tty else 5.0):
+            return
+        self.last = now
+        wall = now - self.start
+        error = f" ee error {progress.position_error * 1000:5.1f} mm" if math.isfinite(progress.position_error) else ""
+        margin = f" margin {progress.margin:4.2f} m" if math.isfinite(progress.margin) else ""
+        line = (
+            f"[{self.name}] sim {progress.sim_time:6.1f} s  wall {wall:6.0f} s  {progress.phase or '-':9s}"
+            f" {100 * progress.fraction:3.0f} %{error}{margin}"
+        )
+        self.stream.write(("\r" + line + "\x1b[K") if self.tty else line + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+
+
+def run_scenario(
+    name: str, output: str | Path = "runs", *, overrides: tuple[str, ...] = (), show_progress: bool = True
+) -> ScenarioRun:
+    scenarios = load_scenarios(config_file("scenarios.yaml", "curtainbot_sim"))
+    if name not in scenarios:
+        raise GraphError(f"unknown scenario '{name}' (scenarios: {', '.join(scenarios)})")
+    scenario = scenarios[name]
+    directory = Path(output).absolute() / f"{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}_{name}"
+    directory.mkdir(parents=True)
+    graph = build_graph(
+        "sim",
+        record=directory,
+        overrides=(
+            f"simulation.scenario={name}",
+            f"hydraulics_driver.can_log_file={directory / 'can.blf'}",
+            *overrides,
+        ),
+    )
+    display = ProgressDisplay(name) if show_progress else None
+    wall_timeout = WALL_TIMEOUT_FACTOR * (scenario.time_limit + SETTLE_TIME) + 60.0
+    wall_start = time.monotonic()
+    with GraphRunner(graph, log_dir=directory / "logs", echo=False) as runner:
+        operator = Operator(display)
+        try:
+            operator.enable(runner.check)
+            start = operator.progress.sim_time
+            operator.wait_sim_time(start + SETTLE_TIME, runner.check, wall_timeout)
+            sim_start, goal_wall = operator.progress.sim_time, time.monotonic()
+            outcome = operator.run_goal(scenario.goal, scenario.time_limit, runner.check, wall_timeout)
+            sim_end, end_wall = operator.progress.sim_time, time.monotonic()
+            operator.wait_sim_time(sim_end + AFTER_TIME, runner.check, wall_timeout)
+        finally:
+            operator.close()
+            if display is not None:
+                display.done()
+    statuses = runner.stop()
+    unclean = {process: code for process, code in statuses.items() if code not in (0, -2)}
+    if unclean:
+        raise GraphError(f"processes did not stop cleanly: {unclean} (logs in {directory / 'logs'})")
+    real_time_factor = (sim_end - sim_start) / max(end_wall - goal_wall, 1e-9)
+    bags = sorted(p for p in directory.iterdir() if p.is_dir() and p.name.startswith("curtainbot_"))
+    if not bags:
+        raise GraphError(f"no bag was recorded in {directory}")
+    bag = read_bag(bags[-1])
+    robot = load_robot_config(default_config_path())
+    metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
+    summary = {
+        "scenario": name,
+        "metrics": [m.as_dict() for m in metrics],
+        "real_time_factor": real_time_factor,
+        "goal": {"success": outcome.success, "message": outcome.message, "result": outcome.result},
+        "wall_time": time.monotonic() - wall_start,
+    }
+    (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    report = analyze_bag(bags[-1], directory / "report")
+    return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="run_scenario", description=__doc__.split("\n\n")[0])
+    parser.add_argument("scenario", help="a scenario of config/scenarios.yaml")
+    parser.add_argument("--output", default="runs", help="runs directory (a run directory per run inside)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="NODE.PARAM=VALUE")
+    args = parser.parse_args(argv)
+    try:
+        run = run_scenario(args.scenario, args.output, overrides=tuple(args.overrides))
+    except GraphError as error:
+        print(f"run_scenario: {error}", file=sys.stderr)
+        return 2
+    print(run.table())
+    print(f"goal: {'succeeded' if run.outcome.success else 'FAILED'} {run.outcome.message}")
+    print(f"bag, report and summary: {run.directory}")
+    return 0 if run.passed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
