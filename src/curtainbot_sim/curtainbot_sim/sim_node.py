@@ -221,20 +221,29 @@ class SimulationNode(Node):
         super().destroy_node()
 
 
-def main(args=None) -> None:
-    """Console script `machine`: the simulated machine and the hydraulics driver in one executor."""
+def machine_nodes(context=None, **driver_arguments) -> tuple[Node, SimulationNode]:
+    """The driver (on the simulation's clock) and the simulation, ready for one executor."""
     from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 
+    simulation: list[SimulationNode] = []
+    driver = HydraulicsDriverNode(
+        context=context, steady_clock=lambda: simulation[0].machine.time if simulation else 0.0, **driver_arguments
+    )
+    try:
+        simulation.append(SimulationNode(driver.config, context=context))
+    except Exception:
+        driver.shutdown()
+        driver.destroy_node()
+        raise
+    return driver, simulation[0]
+
+
+def main(args=None) -> None:
+    """Console script `machine`: the simulated machine and the hydraulics driver in one executor."""
     rclpy.init(args=args)
     nodes = []
-    driver = None
     try:
-        simulation_clock = []  # the driver's steady clock is the simulation's time
-        driver = HydraulicsDriverNode(steady_clock=lambda: simulation_clock[0].machine.time if simulation_clock else 0.0)
-        nodes.append(driver)
-        simulation = SimulationNode(driver.config)
-        simulation_clock.append(simulation)
-        nodes.append(simulation)
+        nodes = list(machine_nodes())
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
@@ -245,8 +254,8 @@ def main(args=None) -> None:
         print(f"machine: {error}")
         raise SystemExit(1) from error
     finally:
-        if driver is not None:
-            driver.shutdown()
+        if nodes:
+            nodes[0].shutdown()
         for node in reversed(nodes):
             node.destroy_node()
         if rclpy.ok():

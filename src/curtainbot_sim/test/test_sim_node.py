@@ -1,0 +1,136 @@
+"""The machine process's nodes over real DDS: the simulation owns the clock, publishes the
+base state and ground truth, waits for a silent WBC, and switches the suction on command."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseArray, PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from curtainbot_model.model_report import standing_base_height
+from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
+from curtainbot_sim.sim_node import machine_nodes
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
+
+
+@pytest.fixture
+def machine_process():
+    """The driver and the simulation on one executor in a thread, with use_sim_time, as `machine` runs them."""
+    context = Context()
+    rclpy.init(context=context, args=["--ros-args", "-p", "use_sim_time:=true"])
+    driver, simulation = machine_nodes(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(driver)
+    executor.add_node(simulation)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield context, driver, simulation
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        thread.join(timeout=5.0)
+        driver.shutdown()
+        simulation.destroy_node()
+        driver.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+class Probe:
+    def __init__(self, context) -> None:
+        self.node = Node("probe", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.last: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+        for topic, kind in (
+            ("/clock", Clock),
+            ("base_state", Odometry),
+            ("joint_states", JointState),
+            ("sim/ee_pose", PoseStamped),
+            ("sim/panel_pose", PoseStamped),
+            ("sim/foot_positions", PoseArray),
+        ):
+            self.node.create_subscription(kind, topic, lambda msg, t=topic: self._store(t, msg), 10)
+
+    def _store(self, topic: str, msg) -> None:
+        self.last[topic] = msg
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def clock(self) -> float:
+        msg = self.last.get("/clock")
+        return -1.0 if msg is None else msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+    def spin_until(self, condition, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return True
+        return False
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def test_clock_base_state_and_ground_truth(robot, machine_process) -> None:
+    context, _, _ = machine_process
+    probe = Probe(context)
+    try:
+        assert probe.spin_until(lambda: probe.clock() > 0.5 and "joint_states" in probe.last, 30.0)
+        base = probe.last["base_state"]
+        assert base.header.frame_id == "odom" and base.child_frame_id == "base_link"
+        assert base.pose.pose.position.z == pytest.approx(standing_base_height(robot), abs=0.01)
+        assert len(probe.last["sim/foot_positions"].poses) == 6
+        assert probe.counts["base_state"] > 3 * probe.counts["sim/ee_pose"]  # 500 Hz against 100 Hz
+        joints = probe.last["joint_states"]  # the driver, from the simulated controller's CAN feedback
+        assert list(joints.name) == list(robot.joint_names)
+        stamp = joints.header.stamp.sec + 1e-9 * joints.header.stamp.nanosec
+        assert 0.0 < stamp <= probe.clock() + 1e-9  # on the simulation's clock
+    finally:
+        probe.close()
+
+
+def test_physics_waits_for_a_silent_wbc_and_resumes(robot, machine_process) -> None:
+    context, _, simulation = machine_process
+    probe = Probe(context)
+    publisher = probe.node.create_publisher(JointCommand, "joint_commands", 10)
+    command = JointCommand(name=list(robot.joint_names))
+    try:
+        assert probe.spin_until(lambda: probe.clock() > 0.2, 30.0)
+        command.header.stamp = probe.last["/clock"].clock
+        publisher.publish(command)  # the driver rejects it (no values); the simulation sees its stamp
+        stamped = probe.clock()
+        probe.spin_until(lambda: False, 1.5)
+        stalled = probe.clock()
+        assert stalled <= stamped + simulation.max_command_lag + simulation.period + 0.05
+        assert simulation.waits > 0
+        command.header.stamp = probe.last["/clock"].clock
+        publisher.publish(command)
+        assert probe.spin_until(lambda: probe.clock() > stalled + 0.002, 10.0)
+    finally:
+        probe.close()
+
+
+def test_suction_command_picks_the_panel(machine_process) -> None:
+    context, _, simulation = machine_process
+    probe = Probe(context)
+    publisher = probe.node.create_publisher(EndEffectorTarget, "end_effector_target", 10)
+    try:
+        assert probe.spin_until(lambda: probe.clock() > 0.1, 30.0)
+        target = EndEffectorTarget(suction_on=True, payload_mass=100.0, phase="pick")
+        target.header.stamp = probe.last["/clock"].clock
+        assert probe.spin_until(lambda: publisher.publish(target) or simulation.machine.suction, 10.0)
+        assert any("panel picked" in event for event in simulation.events)
+    finally:
+        probe.close()
