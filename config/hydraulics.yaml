@@ -30,4 +30,9 @@ hydraulics_driver:
     can_log_file: ""              # e.g. /tmp/curtainbot_can.blf (.blf, .asc, .log)
     dbc_file: ""                  # empty: share/curtainbot_hydraulics/config/curtainbot.dbc
     robot_config: ""              # empty: share/curtainbot_model/config/robot.yaml
-    force_mode: POSITION_FORCE_FF
+    # Position loops with velocity feed-forward only. With the WBC's force feed-forward
+    # (POSITION_FORCE_FF) the statically indeterminate contact-force split of six stance feet
+    # makes the legs fight the real load sharing: in the closed-loop simulation the floor dock
+    # missed by 3-4 mm and the trunk was pushed off by 0.5 m; without it 0.1 mm. Enable it
+    # once the controller's force model is calibrated on the machine.
+    force_mode: POSITION
