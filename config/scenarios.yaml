@@ -1,13 +1,33 @@
-# Simulated runs of the whole graph (curtainbot_sim): world and start, the operator's goal
-# (as the planner's action takes it), and the bounds the run's metrics must meet. The
-# `machine` node builds the world of its `scenario` parameter; the scenario runner sends
-# the goal, records the bag and judges the metrics. SI units, angles in rad unless the
-# metric's name says deg. Targets are ee_link (the suction face) at release, in odom.
+# Simulated runs of the whole graph (curtainbot_sim, run by curtainbot_bringup's
+# run_scenario): the world and start, the operator's goal (as the planner's actions take
+# it), and the bounds the run's metrics must meet. The `machine` node builds the world of
+# its `scenario` parameter; run_scenario sends the goal, records the bag and judges it.
+# SI units, angles in rad (metrics whose name ends in _deg: degrees). Targets: ee_link (the
+# suction face) at release, in odom; target_rpy: R = Rz(yaw) Ry(pitch) Rx(roll).
+# Metric names starting with min_ must reach their bound, all others stay at or below it.
+# Every run also checks: goal succeeded, stability margin >= 0, no cylinder outside its
+# stroke, no cylinder force over its limit, base_link above 0.5 m, trunk tilt (5 deg unless
+# given). The docking metrics compare the simulation's ground-truth ee_link pose with the
+# planner's target stream (RMS over the phase) and with the goal's mark (at release).
 scenarios:
+  stand:
+    description: stand still with the panel on its rack (the graph's smoke test)
+    goal: {action: stand}
+    time_limit: 3.0
+
+  turn_360:
+    description: "paper experiment 1: fixed-point turning by 360 deg (tripod gait)"
+    panel: false
+    goal: {action: turn_in_place, angle: 6.283185307179586}
+    time_limit: 90.0
+    bounds:
+      heading_error_deg: 1.0
+      max_base_drift: 0.05          # [m] horizontal, from the start
+      max_stance_foot_slip: 0.01    # [m] horizontal travel of a stance foot
+      max_trunk_tilt_deg: 3.0
+
   wall_standing:
     description: wall panel (100 kg) onto a facade mark 2.5 m ahead, walking slowly toward it
-    floor: flat
-    start: [0.0, 0.0, 0.0]
     goal:
       action: install_panel
       task: wall
@@ -17,13 +37,33 @@ scenarios:
       walk_velocity: [0.015, 0.0, 0.0]
     time_limit: 60.0
     bounds:
-      dock_ee_position_rms: 0.005     # [m] during the dock phase
+      dock_ee_position_rms: 0.005
       dock_ee_orientation_rms_deg: 0.5
-      final_docking_error: 0.003      # [m] at release
-  stand:
-    description: stand still with the panel on its rack (the graph's smoke test)
-    floor: flat
-    start: [0.0, 0.0, 0.0]
-    goal: {action: stand}
-    time_limit: 10.0
-    bounds: {}
+      final_docking_error: 0.003
+      final_docking_orientation_error_deg: 0.5
+
+  ceiling:
+    description: "paper experiment 4: ceiling panel (100 kg) pressed up onto a 3.2 m ceiling"
+    goal:
+      action: install_panel
+      task: ceiling
+      target_position: [1.5, 0.0, 3.2]
+      target_rpy: [0.0, -1.5707963267948966, 0.0]
+      panel_mass: 100.0
+    time_limit: 60.0
+    bounds:
+      final_docking_error: 0.003
+      final_docking_orientation_error_deg: 0.5
+
+  floor:
+    description: "paper experiment 5: floor panel (100 kg) laid face-up onto a floor mark"
+    goal:
+      action: install_panel
+      task: floor
+      target_position: [1.3, 0.0, 0.1]
+      target_rpy: [0.0, 1.5707963267948966, 0.0]
+      panel_mass: 100.0
+    time_limit: 60.0
+    bounds:
+      final_docking_error: 0.003
+      final_docking_orientation_error_deg: 0.5
