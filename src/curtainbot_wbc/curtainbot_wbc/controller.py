@@ -330,6 +330,13 @@ class WholeBodyController:
         self._desired_q = np.clip(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot, self.joint_lower, self.joint_upper)
         return self._desired_q.copy(), self._desired_v.copy()
 
+    def seed_desired_state(self, joint_positions: np.ndarray, joint_velocities: np.ndarray) -> None:
+        """Continue the desired-state integration from a known desired state [rad, rad/s], as
+        if the last cycle had commanded it: re-running the controller from a recorded
+        command (curtainbot_bags' regression)."""
+        self._desired_q = np.array(joint_positions, dtype=float)
+        self._desired_v = np.array(joint_velocities, dtype=float)
+
     def step(self, state: RobotState, targets: WbcTargets) -> WbcCommand:
         """One cycle that always returns a finite command: the solution, or on bad input or
         a failed solve the last good command (the measured posture if there is none)."""

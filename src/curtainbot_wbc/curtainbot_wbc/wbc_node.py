@@ -26,10 +26,9 @@ from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_wbc import conversions
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
+from curtainbot_wbc.control_cycle import INPUTS, ControlCycle
 from curtainbot_wbc.controller import WholeBodyController
-from curtainbot_wbc.exceptions import InvalidInputError, WbcError
-
-INPUTS = ("trunk_target", "end_effector_target", "swing_foot_targets", "joint_states", "base_state")
+from curtainbot_wbc.exceptions import WbcError
 
 
 class WbcNode(Node):
@@ -45,8 +44,8 @@ class WbcNode(Node):
             raise WbcError(f"rate ({rate}) and stale_timeout ({stale}) must be positive")
         self.config = dataclasses.replace(config, rate=rate, stale_timeout=stale)
         self.controller = WholeBodyController(self.robot, self.config)
-        self.leg_names = tuple(leg.name for leg in self.robot.legs)
-        self.joint_index = conversions.JointStateIndex(self.robot.joint_names)
+        self.cycle = ControlCycle(self.controller)
+        self.leg_names = self.cycle.leg_names
         self.weights = {name: gains.weight for name, gains in self.config.tasks.items()}
         self.latest: dict[str, object] = dict.fromkeys(INPUTS)
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
@@ -58,47 +57,14 @@ class WbcNode(Node):
         self.status_publisher = self.create_publisher(WbcStatus, "wbc_status", qos)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self._episode_reason = ""
-        self._posture_initialized = False
         self._diagnostics_every = max(1, round(rate / 2.0))  # 2 Hz, and at every change of episode
         self._cycle = 0
         self.create_timer(1.0 / rate, self.control_callback)
         self.get_logger().info(f"wbc at {rate:.0f} Hz, levels {self.config.levels}, backend {self.config.backend}")
 
-    def _input_problem(self, now: float) -> str:
-        """Why the inputs cannot be used this cycle ('' when they can)."""
-        for topic in INPUTS:
-            msg = self.latest[topic]
-            if msg is None:
-                return f"no {topic} received yet"
-            age = now - conversions.stamp_seconds(msg.header.stamp)
-            if abs(age) > self.config.stale_timeout:
-                return f"{topic} is stale ({age:.3f} s old, limit {self.config.stale_timeout} s)"
-        return ""
-
     def control_callback(self) -> None:
         now_msg = self.get_clock().now().to_msg()
-        problem = self._input_problem(conversions.stamp_seconds(now_msg))
-        state = None
-        if not problem:
-            try:
-                state = conversions.robot_state(
-                    self.latest["base_state"], self.latest["joint_states"], self.joint_index
-                )
-                targets = conversions.targets(
-                    self.latest["trunk_target"],
-                    self.latest["end_effector_target"],
-                    self.latest["swing_foot_targets"],
-                    self.leg_names,
-                )
-            except InvalidInputError as error:
-                problem = str(error)
-        if problem:
-            command = self.controller.hold(state, problem)
-        else:
-            if not self._posture_initialized:  # the posture task keeps the posture the robot started in
-                self.controller.posture_reference = state.joint_positions.copy()
-                self._posture_initialized = True
-            command = self.controller.step(state, targets)
+        command = self.cycle.run(self.latest, conversions.stamp_seconds(now_msg))
         changed = self._report_episode(command.fallback_reason)
         self.command_publisher.publish(conversions.joint_command(command, self.robot.joint_names, now_msg))
         self.status_publisher.publish(

@@ -1,0 +1,200 @@
+"""The `bag_recorder` node: the graph's topics into a rosbag2 MCAP bag, as bytes.
+
+Subscriptions take serialized messages (raw=True), so nothing is decoded; the log time is
+the receive time on the system clock, as rosbag2's recorder does (the recorded /clock
+keeps the simulation time). Topics with a configured type are subscribed at once (a
+publisher that appears later is matched by DDS, no message lost to discovery); the others
+are looked up in the graph every graph_poll_period until a publisher shows their type.
+Reliable, keep-last qos_depth by default; a topic whose publishers are all best effort or
+all transient local gets a matching subscription, as rosbag2 adapts its QoS.
+SIGINT and SIGTERM only set a flag (no exception can cut a write in half); the loop then
+closes the bag, so the file is valid after either signal.
+"""
+
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+from curtainbot_bags.bag_writer import BagWriter
+from curtainbot_bags.exceptions import BagsError
+from curtainbot_bags.recording_config import (
+    NODE_NAME,
+    RecordingConfig,
+    default_recording_config_path,
+    load_recording_config,
+    validate,
+)
+
+
+def message_class(msgtype: str) -> type:
+    """The rclpy message class of `pkg/msg/Name`; BagsError if it is not importable here."""
+    package, _, name = msgtype.partition("/msg/")
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), name)
+    except (ImportError, AttributeError, ValueError) as error:
+        raise BagsError(f"message type {msgtype!r} is not installed here: {error}") from error
+
+
+def _qos_time(duration) -> QosTime:
+    nanoseconds = int(duration.nanoseconds)
+    return QosTime(nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000)
+
+
+def offered_qos(profile: QoSProfile) -> Qos:
+    """rclpy's QoS of a publisher as rosbags stores it (offered_qos_profiles)."""
+
+    def member(enum, value, fallback):
+        return enum.__members__.get(value.name, fallback)
+
+    return Qos(
+        history=member(QosHistory, profile.history, QosHistory.UNKNOWN),
+        depth=int(profile.depth),
+        reliability=member(QosReliability, profile.reliability, QosReliability.UNKNOWN),
+        durability=member(QosDurability, profile.durability, QosDurability.UNKNOWN),
+        deadline=_qos_time(profile.deadline),
+        lifespan=_qos_time(profile.lifespan),
+        liveliness=member(QosLiveliness, profile.liveliness, QosLiveliness.UNKNOWN),
+        liveliness_lease_duration=_qos_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def bag_path(config: RecordingConfig, now: float | None = None) -> Path:
+    name = config.bag_name or time.strftime("curtainbot_%Y%m%dT%H%M%SZ", time.gmtime(now))
+    return Path(config.output_dir) / name
+
+
+class BagRecorderNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        defaults = load_recording_config(default_recording_config_path())
+        declared = {}
+        for name in ("output_dir", "bag_name", "storage", "qos_depth", "graph_poll_period"):
+            declared[name] = self.declare_parameter(name, getattr(defaults, name)).value
+        for name in ("topics", "types"):  # an empty list needs its type spelled out
+            default = list(getattr(defaults, name)) or Parameter.Type.STRING_ARRAY
+            declared[name] = tuple(self.declare_parameter(name, default).value or ())
+        self.config = validate(RecordingConfig(**declared))
+        for msgtype in filter(None, self.config.types):
+            message_class(msgtype)  # a type that is not installed fails here, before the bag exists
+        self.writer = BagWriter(bag_path(self.config), self.config.storage)
+        self._added: set[str] = set()  # topics with a connection in the bag
+        self._recorded_topics: dict[str, tuple[str, QoSProfile, object]] = {}  # topic -> (type, qos, subscription)
+        self._pending = [topic for topic, msgtype in self.config.topic_types().items() if not msgtype]
+        for topic, msgtype in self.config.topic_types().items():
+            if msgtype:
+                self._subscribe(topic, msgtype, self._default_qos())
+        self.create_timer(self.config.graph_poll_period, self.graph_callback)
+        self.get_logger().info(
+            f"recording {len(self.config.topics)} topics into {self.writer.path} ({self.config.storage})"
+        )
+
+    def _default_qos(self) -> QoSProfile:
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=self.config.qos_depth,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+
+    def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
+        previous = self._recorded_topics.pop(topic, None)
+        if previous is not None:
+            self.destroy_subscription(previous[2])
+        subscription = self.create_subscription(
+            message_class(msgtype),
+            topic,
+            lambda data, t=topic, m=msgtype: self.message_callback(t, m, data),
+            qos,
+            raw=True,
+        )
+        self._recorded_topics[topic] = (msgtype, qos, subscription)
+
+    def message_callback(self, topic: str, msgtype: str, data: bytes) -> None:
+        log_time = time.time_ns()
+        if topic not in self._added:  # the bag's connection, with the QoS its publishers offer
+            infos = self.get_publishers_info_by_topic(topic)
+            self.writer.add_topic(topic, msgtype, tuple(offered_qos(info.qos_profile) for info in infos))
+            self._added.add(topic)
+        self.writer.write(topic, msgtype, log_time, data)
+
+    def graph_callback(self) -> None:
+        """Subscribe the topics whose type the graph now shows; match the publishers' QoS."""
+        if self._pending:
+            known = dict(self.get_topic_names_and_types())
+            for topic in list(self._pending):
+                types = known.get(topic)
+                if types:
+                    if len(types) > 1:
+                        self.get_logger().warning(f"{topic} has several types {types}: recording {types[0]}")
+                    self._pending.remove(topic)
+                    self._subscribe(topic, types[0], self._default_qos())
+        for topic, (msgtype, qos, _) in list(self._recorded_topics.items()):
+            infos = self.get_publishers_info_by_topic(topic)
+            offered = [info for info in infos if info.topic_type == msgtype]
+            if not offered:
+                continue
+            if len(offered) < len(infos):
+                self.get_logger().warning(f"{topic}: publishers of another type than {msgtype} are not recorded")
+            adapted = self._adapted_qos(offered)
+            if (adapted.reliability, adapted.durability) != (qos.reliability, qos.durability):
+                self.get_logger().info(f"{topic}: subscribing {adapted.reliability.name} {adapted.durability.name}")
+                self._subscribe(topic, msgtype, adapted)
+
+    def _adapted_qos(self, infos) -> QoSProfile:
+        """Reliable unless a publisher is best effort; transient local only if every one is."""
+        qos = self._default_qos()
+        if any(info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for info in infos):
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        if all(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for info in infos):
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        return qos
+
+    def close(self) -> None:
+        """Close the bag (valid from here on) and log what it holds."""
+        if self.writer.is_open:
+            self.writer.close()
+            counts = ", ".join(f"{topic} {count}" for topic, count in sorted(self.writer.counts.items()))
+            self.get_logger().info(f"closed {self.writer.path}: {counts or 'no messages'}")
+
+
+def main(args: list[str] | None = None) -> int:
+    stop = threading.Event()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    node = None
+    try:
+        node = BagRecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
+        pass
+    except BagsError as error:
+        print(f"bag_recorder: {error}", file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
