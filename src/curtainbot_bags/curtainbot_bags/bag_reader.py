@@ -3,8 +3,9 @@ time series.
 
 Messages are decoded with rosbags' CDR deserializer and a store that prefers the
 definitions the bag carries (a robot's bag brings its own schemas) and falls back to
-rosbags' Jazzy types plus our installed .msg files. A topic that cannot be decoded is
-listed in `Bag.undecodable` with the reason instead of failing the whole read.
+rosbags' Jazzy types plus our installed .msg files; each topic is decoded when first used.
+A topic whose type nobody defines is listed in `Bag.undecodable` instead of failing the
+read; bytes that do not decode raise BagsError when that topic is used.
 
     bag = read_bag("bags/curtainbot_20250101T120000Z")
     base = bag["/base_state"]
@@ -16,7 +17,8 @@ listed in `Bag.undecodable` with the reason instead of failing the whole read.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+import functools
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -39,18 +41,51 @@ class RawMessage(NamedTuple):
     data: bytes  # serialized CDR, as on the wire
 
 
-@dataclass
 class TopicData:
-    """One topic's messages in log-time order."""
+    """One topic's messages in log-time order, decoded on first use (reading a bag is fast;
+    decoding, ~0.05-0.4 ms a message, is paid only for the topics used)."""
 
-    name: str
-    msgtype: str
-    log_time_ns: np.ndarray  # int64 [ns since the epoch]
-    messages: list[object]  # decoded rosbags message objects
-    raw: list[bytes] | None = None  # the serialized messages, with keep_raw=True
+    def __init__(
+        self,
+        name: str,
+        msgtype: str,
+        log_time_ns: np.ndarray,
+        raw: list[bytes],
+        decode: Callable[[bytes], object] | None,
+        keep_raw: bool = False,
+    ) -> None:
+        self.name = name
+        self.msgtype = msgtype
+        self.log_time_ns = log_time_ns  # int64 [ns since the epoch]
+        self._raw: list[bytes] | None = raw
+        self._decode = decode
+        self._keep_raw = keep_raw
+        self._messages: list[object] | None = None
+
+    @property
+    def messages(self) -> list[object]:
+        """The decoded rosbags message objects; BagsError if they cannot be decoded."""
+        if self._messages is None:
+            if self._decode is None:
+                raise BagsError(f"{self.name}: no definition of {self.msgtype} to decode it with")
+            decoded = []
+            for index, data in enumerate(self._raw or ()):
+                try:
+                    decoded.append(self._decode(data))
+                except (SerdeError, ValueError, IndexError, KeyError) as error:
+                    raise BagsError(f"{self.name}: message {index} is not a valid {self.msgtype}: {error}") from error
+            self._messages = decoded
+            if not self._keep_raw:
+                self._raw = None
+        return self._messages
+
+    @property
+    def raw(self) -> list[bytes] | None:
+        """The serialized messages as recorded (read_bag(keep_raw=True)), else None."""
+        return self._raw if self._keep_raw else None
 
     def __len__(self) -> int:
-        return len(self.messages)
+        return len(self.log_time_ns)
 
     @property
     def log_time(self) -> np.ndarray:
@@ -190,29 +225,14 @@ def read_bag(
         connections = list(reader.connections)
         store = bag_typestore(connections, typestore)
         types = {c.topic: c.msgtype for c in connections}
-        series: dict[str, tuple[str, list[int], list[object], list[bytes]]] = {}
-        undecodable: dict[str, str] = {}
+        series: dict[str, tuple[str, list[int], list[bytes]]] = {}
         selected = [c for c in connections if wanted is None or c.topic in wanted]
-        for connection in selected:
-            if connection.msgtype not in store.fielddefs:
-                undecodable[connection.topic] = f"no definition of {connection.msgtype}"
-        readable = [c for c in selected if c.topic not in undecodable]
-        if readable:
-            for connection, timestamp, data in reader.messages(connections=readable):
-                topic = connection.topic
-                if topic in undecodable:
-                    continue
-                entry = series.setdefault(topic, (connection.msgtype, [], [], []))
-                try:
-                    message = deserialize_cdr(store, data, connection.msgtype)
-                except (SerdeError, ValueError, IndexError, KeyError) as error:
-                    undecodable[topic] = f"cannot decode {connection.msgtype}: {error}"
-                    series.pop(topic, None)
-                    continue
+        undecodable = {c.topic: f"no definition of {c.msgtype}" for c in selected if c.msgtype not in store.fielddefs}
+        if selected:
+            for connection, timestamp, data in reader.messages(connections=selected):
+                entry = series.setdefault(connection.topic, (connection.msgtype, [], []))
                 entry[1].append(int(timestamp))
-                entry[2].append(message)
-                if keep_raw:
-                    entry[3].append(bytes(data))
+                entry[2].append(bytes(data))
         start, end = (int(reader.start_time), int(reader.end_time)) if reader.message_count else (0, 0)
         storage = _storage(reader)
     except ReaderError as error:
@@ -220,11 +240,11 @@ def read_bag(
     finally:
         reader.close()
     data: dict[str, TopicData] = {}
-    for topic, (msgtype, times, messages, raws) in series.items():
+    for topic, (msgtype, times, raws) in series.items():
         stamps = np.asarray(times, dtype=np.int64)
         order = np.argsort(stamps, kind="stable")  # already sorted when read from one file
         if np.any(order != np.arange(len(order))):
-            messages, raws = [messages[i] for i in order], [raws[i] for i in order] if raws else raws
-            stamps = stamps[order]
-        data[topic] = TopicData(topic, msgtype, stamps, messages, raws if keep_raw else None)
+            raws, stamps = [raws[i] for i in order], stamps[order]
+        decode = None if topic in undecodable else functools.partial(deserialize_cdr, store, msgtype=msgtype)
+        data[topic] = TopicData(topic, msgtype, stamps, raws, decode, keep_raw)
     return Bag(Path(path), storage, start, end, data, types, undecodable, store)

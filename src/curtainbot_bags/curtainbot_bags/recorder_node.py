@@ -171,6 +171,16 @@ class BagRecorderNode(Node):
             self.get_logger().info(f"closed {self.writer.path}: {counts or 'no messages'}")
 
 
+def make_executor():
+    """rclpy's C++ events executor (several times less CPU per message than the Python
+    SingleThreadedExecutor) where this rclpy has it, else the single-threaded one."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 def main(args: list[str] | None = None) -> int:
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -179,7 +189,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = BagRecorderNode()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_prefix
-from curtainbot_bags.bag_reader import read_bag
+from curtainbot_bags.bag_reader import read_bag, read_index
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -158,3 +158,36 @@ def test_a_type_that_is_not_installed_fails_before_creating_the_bag(tmp_path) ->
     assert result.returncode == 1
     assert "nowhere_msgs/msg/Nothing" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.timeout(60)
+def test_a_best_effort_publisher_gets_a_matching_subscription(ros_context, tmp_path) -> None:
+    """A reliable subscription does not match a best-effort publisher (no message at all);
+    the recorder sees the offer in the graph and subscribes best effort, as rosbag2 does."""
+    import rclpy
+
+    recorder = _start_recorder(tmp_path)
+    node = rclpy.create_node("bag_best_effort", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    publisher = node.create_publisher(
+        JointState, "/joint_states", QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    )
+    try:
+        assert spin_until(executor, lambda: publisher.get_subscription_count() > 0, 20.0), _output(recorder)
+        time.sleep(0.2)  # the recorder's side of the match
+        for k in range(20):
+            publisher.publish(_message(JointState, k))
+            executor.spin_once(timeout_sec=0.01)
+        time.sleep(0.3)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        code = recorder.wait(timeout=15)
+        node.destroy_node()
+    log = recorder.stdout.read()
+    assert code == 0, log
+    assert "BEST_EFFORT" in log
+    bag = read_bag(tmp_path / "run")
+    assert bag["/joint_states"].field("position")[:, 0].tolist() == [float(k) for k in range(20)]
+    offered = read_index(tmp_path / "run").offered_qos["/joint_states"]  # kept for replay (and ros2 bag play)
+    assert [q.reliability.name for q in offered] == ["BEST_EFFORT"]

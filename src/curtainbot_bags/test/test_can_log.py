@@ -1,0 +1,90 @@
+"""The CAN log the real hydraulics driver writes (its can_log_file, python-can ASC) next to
+its simulated machine on the virtual bus: every cylinder's set-points are found, and their
+command-to-feedback times are what the protocol's 200 Hz feedback allows."""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from ros_helpers import spin_until
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from curtainbot_bags.can_log import command_to_feedback, find_can_log, read_can_log
+from curtainbot_hydraulics.driver_config import DriverConfig
+from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
+from curtainbot_msgs.msg import JointCommand
+
+_runs = itertools.count()
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(60)
+def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_path) -> None:
+    import rclpy
+
+    run = next(_runs)
+    channels = [f"bags_{run}_{name}" for name in ("legs_left", "legs_right", "arm")]
+    log = tmp_path / "can.asc"  # (.blf: the driver closes its shared BLF writer twice, which raises)
+    machine = SimulatedMachineNode(context=ros_context, config=DriverConfig(channels=tuple(channels)))
+    driver = HydraulicsDriverNode(
+        context=ros_context,
+        parameter_overrides={  # supervision with room for a loaded machine, as the driver's own tests
+            "channels": channels,
+            "can_log_file": str(log),
+            "heartbeat_timeout": 0.3,
+            "feedback_timeout": 0.3,
+            "command_timeout": 0.1,
+        },
+    )
+    probe = rclpy.create_node("bags_probe", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (machine, driver, probe):
+        executor.add_node(node)
+    states: list[JointState] = []
+    probe.create_subscription(JointState, "joint_states", states.append, 10)
+    commands = probe.create_publisher(JointCommand, "joint_commands", 10)
+
+    def command() -> None:
+        if states:
+            msg = JointCommand(name=list(robot.joint_names), position=list(states[0].position))
+            msg.header.stamp = probe.get_clock().now().to_msg()
+            commands.publish(msg)
+
+    probe.create_timer(0.005, command)  # the WBC's part, at 200 Hz
+    try:
+        assert spin_until(executor, lambda: bool(states), 5.0)
+        enable = probe.create_client(SetBool, "enable")
+        assert enable.wait_for_service(timeout_sec=5.0)
+        future = enable.call_async(SetBool.Request(data=True))
+        assert spin_until(executor, future.done, 5.0) and future.result().success
+        assert spin_until(executor, lambda: driver.core.machine.label == "ENABLED/ACTIVE", 5.0)
+        started = time.time()
+        spin_until(executor, lambda: False, 1.0)
+    finally:
+        driver.buses.close()  # closes the log
+        executor.shutdown()
+        for node in (probe, driver, machine):
+            node.destroy_node()
+
+    assert find_can_log(tmp_path / "bag") == log  # beside the run's bag directory
+    frames = read_can_log(log)
+    assert started - 10.0 < frames.timestamp[0] < started  # the system clock, as the bag's log time
+    timing = command_to_feedback(frames, len(robot.cylinders))
+    assert sorted(timing) == list(range(30))
+    latency = np.concatenate([t.latency[t.setpoint_time > started] for t in timing.values()])
+    feedback_period = np.concatenate([t.feedback_period for t in timing.values()])
+    assert 0.004 < np.median(feedback_period) < 0.010  # MC_Feedback at 200 Hz, on a loaded machine
+    assert np.median(np.concatenate([t.setpoint_period for t in timing.values()])) < 0.010
+    assert np.all(latency[np.isfinite(latency)] > 0.0)
+    assert np.nanmedian(latency) < np.median(feedback_period)  # the next feedback is at most one period away
+    # The definition, by brute force for one cylinder: the first feedback after each set-point.
+    setpoints = frames.timestamp[frames.frame_id == 0x200 + 5]
+    feedback = frames.timestamp[frames.frame_id == 0x300 + 5]
+    expected = [min((f - s for f in feedback if f > s), default=np.nan) for s in setpoints]
+    np.testing.assert_array_equal(timing[5].latency, expected)
