@@ -77,7 +77,10 @@ def _yaw(q: np.ndarray) -> np.ndarray:
 def common_metrics(bag, robot: RobotConfig, tilt_bound_deg: float) -> list[Metric]:
     """Every run: stability margin, strokes, forces, no fall."""
     status = bag["/wbc_status"]
-    margin = status.field("support_margin")
+    controlling = ~np.asarray(status.field("fallback_active"), dtype=bool)  # a hold reports no margin
+    margin = status.field("support_margin")[controlling]
+    if not margin.size:
+        margin = np.array([math.nan])
     cylinders = bag["/cylinder_states"]
     extension = cylinders.field("cylinders.extension")
     force = cylinders.field("cylinders.force")

@@ -74,19 +74,28 @@ class _QueueListener(can.Listener):
 
 
 class _LockedWriter(can.Listener):
-    """One log writer shared by every channel's thread and the sender."""
+    """One log writer shared by every channel's thread and the sender. A channel's notifier
+    stops its listeners when the channel closes (a reopen after a bus error, or shutdown):
+    that `stop` is ignored, and the bus set closes the file once, with `close`."""
 
     def __init__(self, writer: can.Listener) -> None:
         self.writer = writer
         self.lock = threading.Lock()
+        self.closed = False
 
     def on_message_received(self, msg: can.Message) -> None:
         with self.lock:
-            self.writer.on_message_received(msg)
+            if not self.closed:
+                self.writer.on_message_received(msg)
 
     def stop(self) -> None:
+        """A notifier's stop: the log stays open for the other channels."""
+
+    def close(self) -> None:
         with self.lock:
-            self.writer.stop()
+            if not self.closed:
+                self.closed = True
+                self.writer.stop()
 
 
 class CanChannel:
@@ -305,5 +314,5 @@ class CanBusSet:
         for channel in self.channels:
             channel.close()
         if self.writer is not None:
-            self.writer.stop()
+            self.writer.close()
             self.writer = None

@@ -120,6 +120,10 @@ def main(args: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while a message was being taken: a clean stop.
     finally:
         if node is not None:
             node.destroy_node()
