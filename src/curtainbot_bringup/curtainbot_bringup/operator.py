@@ -83,13 +83,16 @@ class Operator:
         self.install_client = ActionClient(self.node, InstallPanel, "install_panel")
         self.turn_client = ActionClient(self.node, TurnInPlace, "turn_in_place")
         self.wbc_seen = False
+        self.wbc_controlling = False  # the last status was a solve, not a hold (all inputs fresh)
 
     def _clock(self, msg: Clock) -> None:
         self.progress.sim_time = _time(msg.clock)
 
     def _status(self, msg: WbcStatus) -> None:
         self.wbc_seen = True
-        self.progress.margin = msg.support_margin
+        self.wbc_controlling = not msg.fallback_active
+        if self.wbc_controlling:
+            self.progress.margin = msg.support_margin
 
     def spin_for(self, seconds: float, check: Callable[[], None]) -> None:
         end = time.monotonic() + seconds
@@ -116,6 +119,10 @@ class Operator:
         response = self._call(self.enable_client.call_async(SetBool.Request(data=True)), timeout, "enable", check)
         if not response.success:
             raise GraphError(f"the driver refused to enable: {response.message}")
+
+    def wait_controlling(self, check: Callable[[], None], timeout: float = 120.0) -> None:
+        """Until the WBC solves on fresh inputs: the planner streams targets, so it has the state."""
+        self._wait(lambda: self.wbc_controlling, timeout, "the WBC controlling on the planner's targets", check)
 
     def wait_sim_time(self, until: float, check: Callable[[], None], timeout: float) -> None:
         self._wait(lambda: self.progress.sim_time >= until, timeout, f"sim time {until:.1f} s", check)

@@ -113,6 +113,7 @@ def run_scenario(
             operator.enable(runner.check)
             start = operator.progress.sim_time
             operator.wait_sim_time(start + SETTLE_TIME, runner.check, wall_timeout)
+            operator.wait_controlling(runner.check)
             sim_start, goal_wall = operator.progress.sim_time, time.monotonic()
             outcome = operator.run_goal(scenario.goal, scenario.time_limit, runner.check, wall_timeout)
             sim_end, end_wall = operator.progress.sim_time, time.monotonic()

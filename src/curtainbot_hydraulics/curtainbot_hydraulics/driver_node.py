@@ -41,7 +41,10 @@ class HydraulicsDriverNode(Node):
         parameter_overrides: dict | None = None,
         bus_factory: Callable[..., can.BusABC] = can.Bus,
         steady_clock: Callable[[], float] = time.monotonic,
+        polled_buses: bool = False,
     ) -> None:
+        """polled_buses: no receive threads; whoever sends the frames in this process calls
+        `take_feedback` (the simulated machine, which shares the process and the virtual bus)."""
         super().__init__(node_name, context=context)
         defaults = DriverConfig().as_parameters()
         overrides = parameter_overrides or {}
@@ -65,6 +68,7 @@ class HydraulicsDriverNode(Node):
             self.config.reopen_backoff_max,
             self.config.can_log_file,
             bus_factory,
+            threaded=not polled_buses,
         )
         for channel, error in self.buses.open(now):
             self.core.report_bus_error(channel, error, now)
@@ -111,6 +115,20 @@ class HydraulicsDriverNode(Node):
             self.get_logger().warning(f"joint_commands rejected: {error}", throttle_duration_sec=1.0)
         except Exception as error:
             self._report_unexpected("joint_commands", error)
+
+    def take_feedback(self) -> None:
+        """Take in the frames that arrived and publish the joint and cylinder states when the
+        feedback is new: joint_states leave as soon as the feedback is in (the simulated
+        machine calls this right after sending it, before it publishes the time)."""
+        try:
+            now = self.steady_clock()
+            version = self.core.feedback_version
+            self.core.handle_frames([f[:3] for f in self.buses.drain() if not f.is_error_frame], now)
+            if self._publish_on_control and self.core.feedback_version != version:
+                self._next_publish = now + 0.5 * self._publish_period  # the control timer does not repeat it
+                self.publish_timer_callback()
+        except Exception as error:
+            self._report_unexpected("feedback", error)
 
     def control_timer_callback(self) -> None:
         try:

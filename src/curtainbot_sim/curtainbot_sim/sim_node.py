@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import rclpy
@@ -58,8 +59,13 @@ def _fill_pose(msg, position, quaternion_wxyz) -> None:
 class SimulationNode(Node):
     """Steps the SimulatedMachine, moves its CAN frames, publishes time and ground truth."""
 
-    def __init__(self, driver_config: DriverConfig, *, context=None) -> None:
+    def __init__(
+        self, driver_config: DriverConfig, *, context=None, on_frames_sent: Callable[[], None] | None = None
+    ) -> None:
+        """on_frames_sent: called after each step's frames are on the bus and before the time is
+        published (the driver takes its feedback in, so joint_states are as fresh as the clock)."""
         super().__init__("simulation", context=context)
+        self.on_frames_sent = on_frames_sent
         sim_path = self.declare_parameter("sim_config", "").value or str(config_file("sim.yaml", "curtainbot_sim"))
         scenarios_path = self.declare_parameter("scenarios", "").value or str(
             config_file("scenarios.yaml", "curtainbot_sim")
@@ -167,6 +173,8 @@ class SimulationNode(Node):
                 self.buses.send(channel, frame_id, data)
             except BusError as error:
                 self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        if self.on_frames_sent is not None:
+            self.on_frames_sent()
         self.steps += 1
         self._publish()
 
@@ -227,10 +235,13 @@ def machine_nodes(context=None, **driver_arguments) -> tuple[Node, SimulationNod
 
     simulation: list[SimulationNode] = []
     driver = HydraulicsDriverNode(
-        context=context, steady_clock=lambda: simulation[0].machine.time if simulation else 0.0, **driver_arguments
+        context=context,
+        steady_clock=lambda: simulation[0].machine.time if simulation else 0.0,
+        polled_buses=True,
+        **driver_arguments,
     )
     try:
-        simulation.append(SimulationNode(driver.config, context=context))
+        simulation.append(SimulationNode(driver.config, context=context, on_frames_sent=driver.take_feedback))
     except Exception:
         driver.shutdown()
         driver.destroy_node()
