@@ -13,7 +13,7 @@ scenarios:
   stand:
     description: stand still with the panel on its rack (the graph's smoke test)
     goal: {action: stand}
-    time_limit: 3.0
+    time_limit: 6.0
 
   turn_360:
     description: "paper experiment 1: fixed-point turning by 360 deg (tripod gait)"

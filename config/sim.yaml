@@ -34,6 +34,6 @@ servo:                         # the motion controller's loops (curtainbot_hydra
 timing:
   publish_period: 0.002        # [s] /clock and base_state (the WBC's period)
   ground_truth_period: 0.01    # [s] /sim/ee_pose, /sim/panel_pose, /sim/foot_positions
-  max_command_lag: 0.006       # [s] the physics waits when the newest joint_commands is older than this (0: never)
+  max_command_lag: 0.001       # [s] the physics waits while the newest joint_commands is older than this (0: never); under one WBC period: lockstep, each tick waits for its command (a 6 ms lag let the WBC work on stale states: dock error 6.9 mm against 1.5 mm)
   max_target_lag: 0.03         # [s] ... or the planner's newest end_effector_target (it streams at 100 Hz)
   real_time_factor: 1.0        # [-] at most this fast (0: as fast as the machine can)
