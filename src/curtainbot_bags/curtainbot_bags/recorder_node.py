@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -92,12 +93,16 @@ class BagRecorderNode(Node):
             message_class(msgtype)  # a type that is not installed fails here, before the bag exists
         self.writer = BagWriter(bag_path(self.config), self.config.storage)
         self._added: set[str] = set()  # topics with a connection in the bag
+        self._warned: set[str] = set()  # topics with publishers of another type (said once)
         self._recorded_topics: dict[str, tuple[str, QoSProfile, object]] = {}  # topic -> (type, qos, subscription)
         self._pending = [topic for topic, msgtype in self.config.topic_types().items() if not msgtype]
         for topic, msgtype in self.config.topic_types().items():
             if msgtype:
                 self._subscribe(topic, msgtype, self._default_qos())
-        self.create_timer(self.config.graph_poll_period, self.graph_callback)
+        # The graph is polled on the steady clock: with use_sim_time and no /clock yet, a timer on
+        # the node's clock would never fire.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.config.graph_poll_period, self.graph_callback, clock=steady)
         self.get_logger().info(
             f"recording {len(self.config.topics)} topics into {self.writer.path} ({self.config.storage})"
         )
@@ -147,8 +152,9 @@ class BagRecorderNode(Node):
             offered = [info for info in infos if info.topic_type == msgtype]
             if not offered:
                 continue
-            if len(offered) < len(infos):
+            if len(offered) < len(infos) and topic not in self._warned:
                 self.get_logger().warning(f"{topic}: publishers of another type than {msgtype} are not recorded")
+                self._warned.add(topic)
             adapted = self._adapted_qos(offered)
             if (adapted.reliability, adapted.durability) != (qos.reliability, qos.durability):
                 self.get_logger().info(f"{topic}: subscribing {adapted.reliability.name} {adapted.durability.name}")

@@ -30,7 +30,7 @@ from rclpy.utilities import remove_ros_args
 from curtainbot_bags.bag_reader import RawMessage, iter_raw, read_index
 from curtainbot_bags.exceptions import BagsError
 from curtainbot_bags.recorder_node import message_class
-from curtainbot_bags.replay import ReplayOptions, ReplayStats, play, schedule
+from curtainbot_bags.replay import CLOCK_TOPIC, ReplayOptions, ReplayStats, play, schedule
 
 
 def replay_qos(offered: list) -> QoSProfile:
@@ -60,6 +60,8 @@ class BagReplayNode(Node):
                 self.publishers_by_topic[topic] = self.create_publisher(message_class(msgtype), topic, qos)
             except BagsError as error:
                 self.get_logger().warning(f"not playing {topic}: {error}")
+        if options.clock and CLOCK_TOPIC not in self.index.types:
+            self.get_logger().warning(f"--clock: {bag} has no {CLOCK_TOPIC}")
         if not self.publishers_by_topic:
             raise BagsError(f"{bag}: no topic to play with these options")
 

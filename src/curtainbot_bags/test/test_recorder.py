@@ -12,7 +12,9 @@ from pathlib import Path
 import pytest
 from ament_index_python.packages import get_package_prefix
 from curtainbot_bags.bag_reader import read_bag, read_index
+from curtainbot_bags.recorder_node import BagRecorderNode
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from ros_helpers import filled_message, spin_until
@@ -42,7 +44,7 @@ def _message(cls: type, k: int) -> object:
     return message
 
 
-def _start_recorder(output: Path) -> subprocess.Popen:
+def _start_recorder(output: Path, *parameters: str) -> subprocess.Popen:
     executable = Path(get_package_prefix("curtainbot_bags")) / "lib" / "curtainbot_bags" / "bag_recorder"
     topics = ",".join(TOPICS)
     types = ",".join(f'"{t}"' for _, t in TOPICS.values())
@@ -68,9 +70,13 @@ def _start_recorder(output: Path) -> subprocess.Popen:
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_records_every_message_in_order_and_closes_on_signal(ros_context, tmp_path, stop_signal) -> None:
-    recorder = _start_recorder(tmp_path)
+@pytest.mark.parametrize(
+    ("stop_signal", "sim_time"),
+    [(signal.SIGINT, False), (signal.SIGTERM, True)],  # sim time without /clock: log time is the system's
+    ids=["SIGINT", "SIGTERM-use_sim_time"],
+)
+def test_records_every_message_in_order_and_closes_on_signal(ros_context, tmp_path, stop_signal, sim_time) -> None:
+    recorder = _start_recorder(tmp_path, f"use_sim_time:={str(sim_time).lower()}")
     node = None
     try:
         import rclpy
@@ -191,3 +197,37 @@ def test_a_best_effort_publisher_gets_a_matching_subscription(ros_context, tmp_p
     assert bag["/joint_states"].field("position")[:, 0].tolist() == [float(k) for k in range(20)]
     offered = read_index(tmp_path / "run").offered_qos["/joint_states"]  # kept for replay (and ros2 bag play)
     assert [q.reliability.name for q in offered] == ["BEST_EFFORT"]
+
+
+@pytest.mark.timeout(60)
+def test_with_sim_time_and_no_clock_the_graph_is_still_polled(ros_context, tmp_path) -> None:
+    """In-process, on rclpy's Python executor (whose timers follow the node's clock): the
+    graph poll runs on the steady clock, so an untyped topic is found before any /clock."""
+    import rclpy
+
+    recorder = BagRecorderNode(
+        context=ros_context,
+        parameter_overrides=[
+            Parameter("use_sim_time", value=True),
+            Parameter("output_dir", value=str(tmp_path)),
+            Parameter("bag_name", value="run"),
+            Parameter("topics", value=["/late_topic"]),
+            Parameter("types", value=[""]),
+            Parameter("graph_poll_period", value=0.1),
+        ],
+    )
+    node = rclpy.create_node("bag_sim_time", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(node)
+    publisher = node.create_publisher(String, "/late_topic", 10)
+    try:
+        assert spin_until(executor, lambda: publisher.get_subscription_count() > 0, 10.0)
+        publisher.publish(String(data="found"))
+        spin_until(executor, lambda: "/late_topic" in recorder.writer.counts, 5.0)
+    finally:
+        recorder.close()
+        executor.shutdown()
+        recorder.destroy_node()
+        node.destroy_node()
+    assert [m.data for m in read_bag(tmp_path / "run")["/late_topic"].messages] == ["found"]
