@@ -95,6 +95,8 @@ class BagRecorderNode(Node):
         self._added: set[str] = set()  # topics with a connection in the bag
         self._warned: set[str] = set()  # topics with publishers of another type (said once)
         self._recorded_topics: dict[str, tuple[str, QoSProfile, object]] = {}  # topic -> (type, qos, subscription)
+        self._generation: dict[str, int] = {}  # topic -> number of its current subscription
+        self._retired: list[object] = []  # replaced subscriptions, kept until the node goes
         self._pending = [topic for topic, msgtype in self.config.topic_types().items() if not msgtype]
         for topic, msgtype in self.config.topic_types().items():
             if msgtype:
@@ -116,25 +118,44 @@ class BagRecorderNode(Node):
         )
 
     def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
-        previous = self._recorded_topics.pop(topic, None)
+        """Subscribe (again, with another QoS). A replaced subscription is retired, not
+        destroyed: the events executor may still hold an event of it (the incompatible-QoS
+        event that comes with the publisher that made us change), and destroying it under
+        that event ends the process; its messages are dropped instead."""
+        previous = self._recorded_topics.get(topic)
         if previous is not None:
-            self.destroy_subscription(previous[2])
+            self._retired.append(previous[2])
+        generation = self._generation[topic] = self._generation.get(topic, 0) + 1
         subscription = self.create_subscription(
             message_class(msgtype),
             topic,
-            lambda data, t=topic, m=msgtype: self.message_callback(t, m, data),
+            lambda data, t=topic, m=msgtype, g=generation: self.message_callback(t, m, data, g),
             qos,
             raw=True,
         )
         self._recorded_topics[topic] = (msgtype, qos, subscription)
 
-    def message_callback(self, topic: str, msgtype: str, data: bytes) -> None:
+    def message_callback(self, topic: str, msgtype: str, data: bytes, generation: int = 0) -> None:
         log_time = time.time_ns()
-        if topic not in self._added:  # the bag's connection, with the QoS its publishers offer
-            infos = self.get_publishers_info_by_topic(topic)
-            self.writer.add_topic(topic, msgtype, tuple(offered_qos(info.qos_profile) for info in infos))
-            self._added.add(topic)
-        self.writer.write(topic, msgtype, log_time, data)
+        if generation and generation != self._generation[topic]:
+            return  # a retired subscription (a transient-local one may still deliver)
+        try:
+            if topic not in self._added:  # the bag's connection, with the QoS its publishers offer
+                self.writer.add_topic(topic, msgtype, self._offered(topic))
+                self._added.add(topic)
+            self.writer.write(topic, msgtype, log_time, data)
+        except (BagsError, OSError, ValueError) as error:  # one message lost, not the recording
+            if topic not in self._warned:
+                self.get_logger().error(f"{topic}: cannot record ({error}); dropping its messages")
+                self._warned.add(topic)
+
+    def _offered(self, topic: str) -> tuple[Qos, ...]:
+        """The QoS the topic's publishers offer, for the bag (none when the graph cannot say)."""
+        try:
+            return tuple(offered_qos(info.qos_profile) for info in self.get_publishers_info_by_topic(topic))
+        except (AttributeError, ValueError, TypeError) as error:
+            self.get_logger().warning(f"{topic}: publishers' QoS unknown ({error}); stored without")
+            return ()
 
     def graph_callback(self) -> None:
         """Subscribe the topics whose type the graph now shows; match the publishers' QoS."""
