@@ -112,15 +112,14 @@ def plot_pressures(analysis: Analysis, robot: RobotConfig, path: Path) -> Path |
     figure = _figure(1, height=3.4)
     axis = figure.subplots()
     x = np.arange(len(names))
-    for offset, key, label in ((-0.2, "pressure_a", "chamber A (cap)"), (0.2, "pressure_b", "chamber B (rod)")):
-        values = series[key]
-        axis.bar(
-            x + offset,
-            1e-6 * (np.nanmax(values, axis=0) - np.nanmin(values, axis=0)),
-            bottom=1e-6 * np.nanmin(values, axis=0),
-            width=0.4,
-            label=label,
-        )
+    chambers = (
+        (-0.15, "pressure_a", "chamber A (cap)", "tab:blue"),
+        (0.15, "pressure_b", "chamber B (rod)", "tab:orange"),
+    )
+    for offset, key, label, color in chambers:  # a line from min to max, a dash at each end
+        low, high = 1e-6 * np.nanmin(series[key], axis=0), 1e-6 * np.nanmax(series[key], axis=0)
+        axis.vlines(x + offset, low, high, color=color, lw=4, label=label)
+        axis.scatter(np.concatenate([x, x]) + offset, np.concatenate([low, high]), marker="_", s=60, color=color)
     if robot.cylinders:
         axis.axhline(1e-6 * robot.cylinders[0].supply_pressure, color="tab:red", lw=0.8, label="supply")
     axis.set_ylabel("pressure range [MPa]")
