@@ -11,12 +11,12 @@ import can
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from curtainbot_bags.bag_writer import BagWriter
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
+from curtainbot_bags.bag_writer import BagWriter
 from curtainbot_model.config import RobotConfig, default_config_path, load_robot_config
 from curtainbot_msgs.msg import (
     ContactForce,

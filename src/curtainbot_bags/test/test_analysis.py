@@ -7,12 +7,13 @@ import json
 import math
 
 import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
 from curtainbot_bags.analysis import analyze_bag, main
 from curtainbot_bags.bag_reader import read_bag
 from curtainbot_bags.bag_writer import BagWriter
 from curtainbot_bags.metrics import compute_metrics
-from rclpy.serialization import serialize_message
-from sensor_msgs.msg import JointState
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -12,17 +12,17 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_share_directory
-from curtainbot_bags.bag_reader import read_bag
-from curtainbot_bags.bag_writer import BagWriter
-from curtainbot_bags.recorder_node import message_class
-from curtainbot_bags.recording_config import default_recording_config_path, load_recording_config
-from curtainbot_bags.typestore import curtainbot_typestore, message_definition
 from rclpy.serialization import serialize_message
 from ros_helpers import filled_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from sensor_msgs.msg import JointState
 
+from curtainbot_bags.bag_reader import read_bag
+from curtainbot_bags.bag_writer import BagWriter
+from curtainbot_bags.recorder_node import message_class
+from curtainbot_bags.recording_config import default_recording_config_path, load_recording_config
+from curtainbot_bags.typestore import curtainbot_typestore, message_definition
 from curtainbot_msgs.msg import CylinderStates, WbcStatus
 
 MAGIC = b"\x89MCAP0\r\n"

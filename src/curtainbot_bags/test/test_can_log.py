@@ -9,12 +9,12 @@ import time
 
 import numpy as np
 import pytest
-from curtainbot_bags.can_log import command_to_feedback, find_can_log, read_can_log
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
+from curtainbot_bags.can_log import command_to_feedback, find_can_log, read_can_log
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode

@@ -11,8 +11,6 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_prefix
-from curtainbot_bags.bag_reader import read_bag, read_index
-from curtainbot_bags.recorder_node import BagRecorderNode
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -21,6 +19,8 @@ from ros_helpers import filled_message, spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from curtainbot_bags.bag_reader import read_bag, read_index
+from curtainbot_bags.recorder_node import BagRecorderNode
 from curtainbot_msgs.msg import CylinderStates, WbcStatus
 
 pytestmark = pytest.mark.ros

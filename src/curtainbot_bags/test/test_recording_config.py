@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+
+import curtainbot_bags
 from curtainbot_bags.exceptions import BagsError
 from curtainbot_bags.recorder_node import bag_path
 from curtainbot_bags.recording_config import (
@@ -17,8 +19,6 @@ from curtainbot_bags.recording_config import (
     load_recording_config,
     parse_recording_config,
 )
-
-import curtainbot_bags
 
 CORES = (
     "bag_reader",

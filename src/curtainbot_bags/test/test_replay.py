@@ -12,9 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ament_index_python.packages import get_package_prefix
-from curtainbot_bags.bag_reader import RawMessage
-from curtainbot_bags.bag_writer import BagWriter
-from curtainbot_bags.replay import ReplayOptions, play, schedule
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -22,6 +19,9 @@ from ros_helpers import filled_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from curtainbot_bags.bag_reader import RawMessage
+from curtainbot_bags.bag_writer import BagWriter
+from curtainbot_bags.replay import ReplayOptions, play, schedule
 from curtainbot_msgs.msg import WbcStatus
 
 START = 1_700_000_000 * 10**9

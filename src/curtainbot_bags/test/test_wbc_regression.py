@@ -9,12 +9,12 @@ import copy
 import numpy as np
 import pinocchio as pin
 import pytest
-from curtainbot_bags.bag_writer import BagWriter
-from curtainbot_bags.wbc_regression import main, run_wbc_regression
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
+from curtainbot_bags.bag_writer import BagWriter
+from curtainbot_bags.wbc_regression import main, run_wbc_regression
 from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_msgs.msg import EndEffectorTarget, FootTarget, SwingFootTargets, TrunkTarget
 from curtainbot_wbc import conversions

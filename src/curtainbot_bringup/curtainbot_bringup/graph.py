@@ -154,7 +154,9 @@ def machine_process() -> GraphProcess:
         parameter_files=(HYDRAULICS_PARAMETERS,),
         parameters=_clock(True),
         node_parameters={SIM_NODE: {"sim_config": SIM_CONFIG, "scenarios": SCENARIOS, "robot_config": ROBOT_CONFIG}},
-        declared={SIM_NODE: {"scenario": str, "real_time_factor": float, "max_command_lag": float, "max_target_lag": float}},
+        declared={
+            SIM_NODE: {"scenario": str, "real_time_factor": float, "max_command_lag": float, "max_target_lag": float}
+        },
     )
 
 

@@ -51,9 +51,8 @@ def launch_nodes(graph: Graph) -> list[LaunchNode]:
 def generate_graph_launch_description(graph_name: str):
     """The LaunchDescription of graph `graph_name`, with its launch arguments:
     record:=DIR (add the bag recorder) and set:='NODE.PARAM=VALUE ...' (overrides)."""
-    from launch.actions import DeclareLaunchArgument, OpaqueFunction
-
     from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
 
     return LaunchDescription(
         [

@@ -131,7 +131,9 @@ class Operator:
         """Send the goal and follow it to its result (or to the sim-time limit)."""
         if goal.action == "stand":
             start = self.progress.sim_time
-            self._wait(lambda: self.progress.sim_time >= start + time_limit, wall_timeout, "the stand", self._tick(check))
+            self._wait(
+                lambda: self.progress.sim_time >= start + time_limit, wall_timeout, "the stand", self._tick(check)
+            )
             return Outcome(True, "stood", goal_sent_at=start, finished_at=self.progress.sim_time)
         if goal.action == "install_panel":
             client, message = self.install_client, install_goal(goal)

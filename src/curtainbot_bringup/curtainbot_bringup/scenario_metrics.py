@@ -59,7 +59,7 @@ def _angle_between(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
 
 def _tilt(q: np.ndarray) -> np.ndarray:
     """Angle [rad] between base_link's z axis and odom's z."""
-    w, x, y, z = q.T
+    x, y = q[:, 1], q[:, 2]
     zz = 1.0 - 2.0 * (x * x + y * y)
     return np.arccos(np.clip(zz, -1.0, 1.0))
 
@@ -117,10 +117,18 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
         if not during.any():
             continue
         metrics += [
-            Metric(f"{phase}_ee_position_rms", float(np.sqrt(np.mean(position_error[during] ** 2))), "m",
-                   bounds.get(f"{phase}_ee_position_rms", 0.005)),
-            Metric(f"{phase}_ee_orientation_rms_deg", math.degrees(float(np.sqrt(np.mean(angle_error[during] ** 2)))),
-                   "deg", bounds.get(f"{phase}_ee_orientation_rms_deg", 0.5)),
+            Metric(
+                f"{phase}_ee_position_rms",
+                float(np.sqrt(np.mean(position_error[during] ** 2))),
+                "m",
+                bounds.get(f"{phase}_ee_position_rms", 0.005),
+            ),
+            Metric(
+                f"{phase}_ee_orientation_rms_deg",
+                math.degrees(float(np.sqrt(np.mean(angle_error[during] ** 2)))),
+                "deg",
+                bounds.get(f"{phase}_ee_orientation_rms_deg", 0.5),
+            ),
         ]
     released = np.flatnonzero(phases == "release")
     goal = scenario.goal
@@ -133,8 +141,12 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
         final = final_angle = math.nan
     metrics += [
         Metric("final_docking_error", final, "m", bounds.get("final_docking_error", 0.003)),
-        Metric("final_docking_orientation_error_deg", math.degrees(final_angle), "deg",
-               bounds.get("final_docking_orientation_error_deg", 0.5)),
+        Metric(
+            "final_docking_orientation_error_deg",
+            math.degrees(final_angle),
+            "deg",
+            bounds.get("final_docking_orientation_error_deg", 0.5),
+        ),
     ]
     if "min_walk_speed_during_docking" in bounds:
         base = bag["/base_state"]
@@ -170,8 +182,12 @@ def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: flo
     turned = float(yaw[-1] - yaw[0])
     slip = max_stance_slip(bag)
     return [
-        Metric("heading_error_deg", abs(math.degrees(turned - scenario.goal.angle)), "deg",
-               bounds.get("heading_error_deg", 1.0)),
+        Metric(
+            "heading_error_deg",
+            abs(math.degrees(turned - scenario.goal.angle)),
+            "deg",
+            bounds.get("heading_error_deg", 1.0),
+        ),
         Metric("max_base_drift", drift, "m", bounds.get("max_base_drift", 0.05)),
         Metric("max_stance_foot_slip", slip, "m", bounds.get("max_stance_foot_slip", 0.01)),
     ]

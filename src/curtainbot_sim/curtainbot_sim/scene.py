@@ -108,7 +108,7 @@ def _add_floor(spec: mujoco.MjSpec, sim: SimConfig) -> None:
         "solref": list(sim.physics.contact_solref),
     }
     if floor.kind == "rough":
-        cells = int(round(2 * FLOOR_SIZE / floor.rough_cell)) + 1
+        cells = round(2 * FLOOR_SIZE / floor.rough_cell) + 1
         heights = np.random.default_rng(floor.seed).uniform(0.0, 1.0, cells * cells)
         heights[[0, 1]] = 0.0, 1.0  # the full amplitude is used
         spec.add_hfield(
@@ -120,7 +120,9 @@ def _add_floor(spec: mujoco.MjSpec, sim: SimConfig) -> None:
         )
         spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="rough_floor", **common)
         return
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_SIZE, FLOOR_SIZE, 0.1], **common)
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_SIZE, FLOOR_SIZE, 0.1], **common
+    )
     if floor.kind == "stepped":
         half_x = 0.5 * FLOOR_SIZE
         spec.worldbody.add_geom(

@@ -70,7 +70,9 @@ class SimConfig:
     timing: TimingConfig = TimingConfig()
 
     def with_floor(self, kind: str) -> SimConfig:
-        return dataclasses.replace(self, floor=dataclasses.replace(self.floor, kind=_choice(kind, FLOOR_KINDS, "floor.kind")))
+        return dataclasses.replace(
+            self, floor=dataclasses.replace(self.floor, kind=_choice(kind, FLOOR_KINDS, "floor.kind"))
+        )
 
 
 def _choice(value: str, allowed: tuple[str, ...], where: str) -> str:

@@ -46,7 +46,7 @@ from curtainbot_sim.sim_config import load_sim_config
 def _stamp(seconds: float):
     from builtin_interfaces.msg import Time
 
-    nanoseconds = int(round(seconds * 1e9))
+    nanoseconds = round(seconds * 1e9)
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
@@ -75,7 +75,9 @@ class SimulationNode(Node):
         self.sim = load_sim_config(sim_path)
         scenarios = load_scenarios(scenarios_path)
         if scenario_name not in scenarios:
-            raise SimError(f"unknown scenario {scenario_name!r}; {Path(scenarios_path).name} has {', '.join(scenarios)}")
+            raise SimError(
+                f"unknown scenario {scenario_name!r}; {Path(scenarios_path).name} has {', '.join(scenarios)}"
+            )
         scenario = scenarios[scenario_name]
         self.sim = self.sim.with_floor(scenario.floor)
         timing = self.sim.timing
@@ -157,7 +159,10 @@ class SimulationNode(Node):
             allowed = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
             if now > allowed:
                 return False
-        for lag, stamp in ((self.max_command_lag, self.last_command_stamp), (self.max_target_lag, self.last_target_stamp)):
+        for lag, stamp in (
+            (self.max_command_lag, self.last_command_stamp),
+            (self.max_target_lag, self.last_target_stamp),
+        ):
             if lag > 0.0 and stamp > -math.inf and stamp < now - lag:
                 self.waits += 1
                 return False

@@ -48,10 +48,16 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
         if targets is None:  # hold where the machine stands: the planner's stand
             dyn = wbc.dynamics
             dyn.update(*dyn.configuration(state))
-            feet = [FootTarget(True, dyn.frame_placement(f).translation.copy(), np.zeros(3), np.zeros(3))
-                    for f in dyn.foot_frames]
-            targets = WbcTargets(FrameTarget.at_rest(dyn.frame_placement(dyn.base_frame)),
-                                 FrameTarget.at_rest(dyn.frame_placement(dyn.ee_frame)), feet, 0.0)
+            feet = [
+                FootTarget(True, dyn.frame_placement(f).translation.copy(), np.zeros(3), np.zeros(3))
+                for f in dyn.foot_frames
+            ]
+            targets = WbcTargets(
+                FrameTarget.at_rest(dyn.frame_placement(dyn.base_frame)),
+                FrameTarget.at_rest(dyn.frame_placement(dyn.ee_frame)),
+                feet,
+                0.0,
+            )
             ee_target = machine.ee_pose().position.copy()
         if machine.time > 0.5 and not machine.suction:
             assert machine.set_suction(True) == "panel picked"
@@ -61,7 +67,10 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
         to_machine += [
             (f.channel, f.frame_id, f.data)
             for f in driver.handle_command(
-                robot.joint_names, command.joint_positions, command.joint_velocities, command.joint_torques,
+                robot.joint_names,
+                command.joint_positions,
+                command.joint_velocities,
+                command.joint_torques,
                 machine.time,
             )
         ]

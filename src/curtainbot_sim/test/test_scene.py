@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 
 from curtainbot_model.urdf_generator import build_urdf
 from curtainbot_sim.exceptions import SceneError
-from curtainbot_sim.scene import PANEL_GROUP, ROBOT_GROUP, MountKind, build_scene
 from curtainbot_sim.scenarios import rotation_from_rpy
+from curtainbot_sim.scene import PANEL_GROUP, ROBOT_GROUP, MountKind, build_scene
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +122,7 @@ def test_bad_scene_requests_are_refused(robot, sim_config) -> None:
         build_scene(robot, sim_config, with_panel=False, mount=_wall(np.zeros(3)))
     from curtainbot_sim.exceptions import SimConfigError
 
-    with pytest.raises(SimConfigError, match="floor.kind"):
+    with pytest.raises(SimConfigError, match=r"floor\.kind"):
         sim_config.with_floor("icy")
 
 
