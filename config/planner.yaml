@@ -29,7 +29,10 @@ planner:
     stability:
       margin: 0.10         # [m] COM ground projection at least this far inside the support polygon
     arm:
-      carry_joint_positions: [0.0, 0.6, -1.3, 0.35, 0.35, 0.0]  # [rad] arm_1..manip_3 while walking
+      # [rad] arm_1..manip_3 while walking: slew, yaw and roll at zero, the panel vertical
+      # (arm_2 + arm_3 + manip_1 = 0), ee_link 2.34 m ahead of and 0.43 m above base_link,
+      # every joint at least 0.15 rad inside its limits
+      carry_joint_positions: [0.0, 0.6, -1.35, 0.75, 0.0, 0.0]
       ik_position_tolerance: 0.001     # [m]
       ik_orientation_tolerance: 0.002  # [rad]
       ik_iterations: 100
@@ -43,6 +46,7 @@ planner:
         pick:     {duration: 2.0, position_tolerance: 0.010, orientation_tolerance: 0.02,   timeout: 6.0}
         lift:     {duration: 3.0, position_tolerance: 0.010, orientation_tolerance: 0.02,   timeout: 8.0}
         approach: {duration: 6.0, position_tolerance: 0.010, orientation_tolerance: 0.02,   timeout: 14.0}
+        adjust:   {duration: 4.0, position_tolerance: 0.005, orientation_tolerance: 0.0087, timeout: 10.0}  # only with an angle adjustment
         align:    {duration: 4.0, position_tolerance: 0.005, orientation_tolerance: 0.0087, timeout: 10.0}
         dock:     {duration: 5.0, position_tolerance: 0.003, orientation_tolerance: 0.0087, timeout: 12.0}
         release:  {duration: 1.5, position_tolerance: 0.003, orientation_tolerance: 0.0087, timeout: 4.0}

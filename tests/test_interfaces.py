@@ -32,6 +32,17 @@ def test_design_interfaces_exist() -> None:
     assert {"InstallPanel", "TurnInPlace", "WalkTo"} <= set(ACTIONS)
 
 
+def test_install_panel_goal_commands_the_walk_and_the_angle_adjustment() -> None:
+    """The operator's scenario fields: walk while installing, and the panel's angle change."""
+    from curtainbot_msgs.action import InstallPanel
+
+    fields = InstallPanel.Goal.get_fields_and_field_types()
+    assert fields["walk_while_installing"] == "boolean"
+    assert fields["walk_velocity"] == "geometry_msgs/Twist"
+    assert fields["angle_adjustment"] == "geometry_msgs/Vector3"
+    assert InstallPanel.Goal().angle_adjustment.z == 0.0  # default: no adjust phase
+
+
 @pytest.mark.parametrize(
     "path",
     sorted((INTERFACE_DIR / "msg").glob("*.msg")) + sorted((INTERFACE_DIR / "action").glob("*.action")),

@@ -104,3 +104,33 @@ def test_payload_adds_its_weight_at_the_suction_cup(config: RobotConfig) -> None
     )
     index = loaded.joints[loaded.getJointId("arm_2")].idx_v
     assert abs(extra[index]) == pytest.approx(mass * config.gravity * (panel[0] - arm_2[0]), rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("joint", "rpy"),
+    [("manip_1", (0.0, -0.5, 0.0)), ("manip_2", (0.0, 0.0, 0.5)), ("manip_3", (0.5, 0.0, 0.0))],
+    ids=["pitch", "yaw", "roll"],
+)
+def test_the_manipulator_modules_pitch_yaw_and_roll_the_panel(
+    pin_model: pin.Model, joint: str, rpy: tuple[float, float, float]
+) -> None:
+    """From the stretched arm (ee_link along base_link x), 0.5 rad on one module turns
+    ee_link as the README's table says: manip_1 raises its x (about -y), manip_2 turns it
+    to the left (about z), manip_3 rolls about it (elementary rotations as the reference)."""
+    data = pin_model.createData()
+    ee = pin_model.getFrameId("ee_link")
+    pin.framesForwardKinematics(pin_model, data, full_configuration(pin_model, {}))
+    stretched = data.oMf[ee].rotation.copy()
+    np.testing.assert_allclose(stretched, np.eye(3), atol=1e-12)
+    pin.framesForwardKinematics(pin_model, data, full_configuration(pin_model, {joint: 0.5}))
+    np.testing.assert_allclose(data.oMf[ee].rotation, pin.rpy.rpyToMatrix(*rpy), atol=1e-12)
+
+
+def test_the_wrist_yaw_turns_the_panel_back_against_the_slew(pin_model: pin.Model) -> None:
+    """arm_1 slews the arm aside; manip_2 turned by the opposite angle faces the panel
+    straight ahead again, off the slew plane (what walking along a facade needs)."""
+    data = pin_model.createData()
+    pin.framesForwardKinematics(pin_model, data, full_configuration(pin_model, {"arm_1": 0.4, "manip_2": -0.4}))
+    placement = data.oMf[pin_model.getFrameId("ee_link")]
+    np.testing.assert_allclose(placement.rotation, np.eye(3), atol=1e-12)
+    assert placement.translation[1] > 0.3  # to the left of base_link's x axis

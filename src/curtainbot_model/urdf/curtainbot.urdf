@@ -458,7 +458,7 @@
     <child link="manip_1_link" />
     <origin xyz="0.65 0 0" rpy="0 0 0" />
     <axis xyz="0 -1 0" />
-    <limit lower="-0.45" upper="0.45" effort="29329.5" velocity="0.691524" />
+    <limit lower="-0.9" upper="0.9" effort="14780.8" velocity="1" />
   </joint>
   <link name="manip_2_link">
     <inertial>
@@ -477,8 +477,8 @@
     <parent link="manip_1_link" />
     <child link="manip_2_link" />
     <origin xyz="0.3 0 0" rpy="0 0 0" />
-    <axis xyz="0 -1 0" />
-    <limit lower="-0.45" upper="0.45" effort="29329.5" velocity="0.691524" />
+    <axis xyz="0 0 1" />
+    <limit lower="-0.9" upper="0.9" effort="14780.8" velocity="1" />
   </joint>
   <link name="manip_3_link">
     <inertial>
@@ -498,7 +498,7 @@
     <child link="manip_3_link" />
     <origin xyz="0.3 0 0" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.45" upper="0.45" effort="29329.5" velocity="0.691524" />
+    <limit lower="-0.9" upper="0.9" effort="14780.8" velocity="1" />
   </joint>
   <link name="leg1_foot">
     <collision>

@@ -50,6 +50,14 @@ def planar_velocity_from_twist(twist: Twist) -> np.ndarray:
     return values
 
 
+def vector_from_message(vector: Vector3, name: str) -> np.ndarray:
+    """(x, y, z) of a Vector3; ValueError naming the field when a component is not finite."""
+    values = np.array([vector.x, vector.y, vector.z])
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{name} is not finite")
+    return values
+
+
 def heading_frame_velocity_to_world(velocity: np.ndarray, yaw: float) -> np.ndarray:
     """cmd_vel is in base_link (REP 103): rotate (vx, vy) by the heading into odom."""
     c, s = math.cos(yaw), math.sin(yaw)

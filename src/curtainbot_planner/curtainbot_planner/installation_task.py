@@ -9,6 +9,10 @@ rest-to-rest (so a phase boundary never steps a target):
     lift      up by lift_height
     approach  to the approach standoff (approach_standoff before the target along its -x),
               turning the panel to the target orientation on the way
+    adjust    only when the goal commands an angle adjustment: the approach ends with the
+              panel turned by -adjustment from the target orientation, and this phase
+              turns it by +adjustment onto it, the position held at the standoff in odom
+              (the paper's walking-while-adjusting: the trunk keeps walking meanwhile)
     align     close to the dock standoff with the orientation held on the target's, so the
               panel arrives square to the mark (the tolerance here is the fine one)
     dock      the slow final approach along the target's x onto the mark / surface
@@ -16,8 +20,7 @@ rest-to-rest (so a phase boundary never steps a target):
     retract   back along -x by retract_distance
 
 Each phase carries its position / orientation tolerance (checked at its end) and its
-timeout (from its start). `plan_pose_adjustment` is the paper's walking-while-adjusting:
-the panel turns by a commanded rotation while its position is held in odom.
+timeout (from its start).
 """
 
 from __future__ import annotations
@@ -61,6 +64,19 @@ def check_task_target(task: TaskType, target_rotation: np.ndarray) -> None:
         )
 
 
+def check_angle_adjustment(angle_adjustment: np.ndarray) -> np.ndarray:
+    """The commanded adjustment as a rotation vector [rad]; refuse one that is not finite
+    or turns by half a turn or more (the adjust phase turns the short way)."""
+    adjustment = np.asarray(angle_adjustment, dtype=float).reshape(3)
+    if not np.all(np.isfinite(adjustment)):
+        raise InfeasibleGoalError(f"angle adjustment {adjustment.tolist()} is not finite")
+    if float(np.linalg.norm(adjustment)) >= math.pi:
+        raise InfeasibleGoalError(
+            f"angle adjustment of {math.degrees(float(np.linalg.norm(adjustment))):.1f} deg: it must be below 180 deg"
+        )
+    return adjustment
+
+
 def build_installation_phases(
     task: TaskType,
     t0: float,
@@ -70,20 +86,28 @@ def build_installation_phases(
     target_rotation: np.ndarray,
     panel_mass: float,
     config: TaskConfig,
+    angle_adjustment: np.ndarray | None = None,
 ) -> EndEffectorPlan:
-    """The seven phases from the current ee_link pose to the released, retracted panel."""
+    """The phases from the current ee_link pose to the released, retracted panel: seven,
+    or eight with an `angle_adjustment` (odom rotation vector [rad]) turned while walking
+    at the approach standoff."""
     check_task_target(task, target_rotation)
     target_position = np.asarray(target_position, dtype=float)
-    x_target = np.asarray(target_rotation)[:, 0]
+    target_rotation = np.asarray(target_rotation, dtype=float)
+    adjustment = np.zeros(3) if angle_adjustment is None else check_angle_adjustment(angle_adjustment)
+    x_target = target_rotation[:, 0]
     lift = np.asarray(start_position) + np.array([0.0, 0.0, config.lift_height])
     approach = target_position - config.approach_standoff * x_target
     dock_start = target_position - config.dock_standoff * x_target
     retract = target_position - config.retract_distance * x_target
+    adjusting = bool(np.any(adjustment != 0.0))
+    before_adjustment = pin.exp3(-adjustment) @ target_rotation
     waypoints = [
         # name, end position, end rotation, suction, payload
         ("pick", start_position, start_rotation, True, panel_mass),
         ("lift", lift, start_rotation, True, panel_mass),
-        ("approach", approach, target_rotation, True, panel_mass),
+        ("approach", approach, before_adjustment, True, panel_mass),
+        *([("adjust", approach, target_rotation, True, panel_mass)] if adjusting else []),
         ("align", dock_start, target_rotation, True, panel_mass),
         ("dock", target_position, target_rotation, True, panel_mass),
         ("release", target_position, target_rotation, False, 0.0),
@@ -101,21 +125,3 @@ def build_installation_phases(
         t += spec.duration
         position, rotation = np.asarray(end_position, dtype=float), np.asarray(end_rotation, dtype=float)
     return EndEffectorPlan(phases)
-
-
-def plan_pose_adjustment(
-    t0: float,
-    position: np.ndarray,
-    rotation: np.ndarray,
-    rotation_change: np.ndarray,
-    duration: float,
-    payload_mass: float,
-    position_tolerance: float,
-    orientation_tolerance: float,
-) -> EndEffectorPlan:
-    """Turn the held panel by the world-frame rotation vector `rotation_change` [rad] in
-    `duration` [s], its position held in odom (walking while adjusting the pose)."""
-    target_rotation = pin.exp3(np.asarray(rotation_change, dtype=float)) @ rotation
-    segment = PoseSegment.rest_to_rest(t0, duration, position, rotation, position, target_rotation)
-    phase = Phase("adjust", segment, True, payload_mass, position_tolerance, orientation_tolerance, 2.0 * duration)
-    return EndEffectorPlan([phase])

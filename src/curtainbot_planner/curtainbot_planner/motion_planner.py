@@ -32,7 +32,7 @@ from curtainbot_planner.end_effector_plan import (
 from curtainbot_planner.exceptions import InfeasibleGoalError, UnreachableGoalError
 from curtainbot_planner.footholds import foothold_radius_max, footholds_in_world, nominal_footholds_in_heading_frame
 from curtainbot_planner.gait import Gait
-from curtainbot_planner.installation_task import TaskType, build_installation_phases, plan_pose_adjustment
+from curtainbot_planner.installation_task import TaskType, build_installation_phases
 from curtainbot_planner.locomotion_plan import build_locomotion_plan
 from curtainbot_planner.plan_validation import PlanReport, validate_plan
 from curtainbot_planner.planner_config import PlannerConfig
@@ -52,10 +52,8 @@ from curtainbot_planner.turning import plan_turn_in_place
 from curtainbot_planner.whole_body_model import WholeBodyModel
 
 MAX_PANEL_MASS_SLACK = 1e-9
-PREFERRED_ARM_MARGIN = 0.05
-TRANSFER_PHASES = (
-    "approach",
-)  # phases planned in the arm's joint space  # [rad] the first posture (nearest standing) with this arm margin wins
+PREFERRED_ARM_MARGIN = 0.05  # [rad] the first posture (nearest standing) with this arm margin wins
+TRANSFER_PHASES = ("approach",)  # phases planned in the arm's joint space
 
 
 @dataclass(frozen=True)
@@ -221,42 +219,29 @@ class MotionPlanner:
         panel_mass: float,
         walk_velocity: np.ndarray | None = None,
         keep_samples: bool = False,
+        angle_adjustment: np.ndarray | None = None,
     ) -> PlannedMotion:
-        """Pick, lift, approach, align, dock, release, retract, the ee plan held in odom while
-        the trunk follows `walk_velocity` (vx, vy, wz) [m/s, rad/s] (None: stands)."""
+        """Pick, lift, approach, (adjust,) align, dock, release, retract, the ee plan held in
+        odom while the trunk follows `walk_velocity` (vx, vy, wz) [m/s, rad/s in odom]
+        (None: stands). A non-zero `angle_adjustment` (odom rotation vector [rad]) is turned
+        in the adjust phase at the approach standoff, onto the target orientation."""
         if not 0.0 <= panel_mass <= self.robot.payload_max_mass + MAX_PANEL_MASS_SLACK:
             raise InfeasibleGoalError(f"panel mass {panel_mass} kg is outside [0, {self.robot.payload_max_mass}] kg")
         if not (np.all(np.isfinite(target_position)) and np.all(np.isfinite(target_rotation))):
             raise InfeasibleGoalError("panel target is not finite")
         ee0 = self._carried(start.arm_joint_positions).evaluate(start.t, start.trunk)
         ee_plan = build_installation_phases(
-            task, start.t, ee0.position, ee0.rotation, target_position, target_rotation, panel_mass, self.config.task
-        )
-        return self._plan_with_world_end_effector("install", start, ee_plan, walk_velocity, keep_samples)
-
-    def plan_adjustment(
-        self,
-        start: PlanStart,
-        rotation_change: np.ndarray,
-        duration: float,
-        panel_mass: float,
-        walk_velocity: np.ndarray | None = None,
-        keep_samples: bool = False,
-    ) -> PlannedMotion:
-        """Turn the held panel by `rotation_change` [rad, odom rotation vector] while the trunk walks."""
-        ee0 = self._carried(start.arm_joint_positions).evaluate(start.t, start.trunk)
-        phase = self.config.task.phases["align"]
-        ee_plan = plan_pose_adjustment(
+            task,
             start.t,
             ee0.position,
             ee0.rotation,
-            rotation_change,
-            duration,
+            target_position,
+            target_rotation,
             panel_mass,
-            phase.position_tolerance,
-            phase.orientation_tolerance,
+            self.config.task,
+            angle_adjustment,
         )
-        return self._plan_with_world_end_effector("adjust", start, ee_plan, walk_velocity, keep_samples)
+        return self._plan_with_world_end_effector("install", start, ee_plan, walk_velocity, keep_samples)
 
     def _plan_with_world_end_effector(
         self,

@@ -51,7 +51,7 @@ class StabilityConfig:
 
 @dataclass(frozen=True)
 class ArmConfig:
-    carry_joint_positions: tuple[float, ...] = (0.0, 0.6, -1.3, 0.35, 0.35, 0.0)  # [rad] arm_1..manip_3
+    carry_joint_positions: tuple[float, ...] = (0.0, 0.6, -1.35, 0.75, 0.0, 0.0)  # [rad] arm_1..manip_3
     ik_position_tolerance: float = 1.0e-3  # [m]
     ik_orientation_tolerance: float = 2.0e-3  # [rad]
     ik_iterations: int = 100  # [-] cold start; warm starts stop as soon as the tolerance is met
@@ -73,6 +73,7 @@ def _default_phases() -> dict[str, PhaseConfig]:
         "pick": PhaseConfig(2.0, 0.010, 0.02, 6.0),
         "lift": PhaseConfig(3.0, 0.010, 0.02, 8.0),
         "approach": PhaseConfig(6.0, 0.010, 0.02, 14.0),
+        "adjust": PhaseConfig(4.0, 0.005, 0.0087, 10.0),
         "align": PhaseConfig(4.0, 0.005, 0.0087, 10.0),
         "dock": PhaseConfig(5.0, 0.003, 0.0087, 12.0),
         "release": PhaseConfig(1.5, 0.003, 0.0087, 4.0),
@@ -80,7 +81,8 @@ def _default_phases() -> dict[str, PhaseConfig]:
     }
 
 
-PHASE_NAMES = ("pick", "lift", "approach", "align", "dock", "release", "retract")
+PHASE_NAMES = ("pick", "lift", "approach", "adjust", "align", "dock", "release", "retract")
+INSTALL_PHASES = tuple(n for n in PHASE_NAMES if n != "adjust")  # a goal without an angle adjustment
 
 
 @dataclass(frozen=True)

@@ -308,7 +308,13 @@ class PlannerNode(Node):
         position, rotation = conversions.pose_from_message(request.panel_target.pose)
         walk = conversions.planar_velocity_from_twist(request.walk_velocity) if request.walk_while_installing else None
         motion = self.planner.plan_installation(
-            start, TaskType(request.task_type), position, rotation, float(request.panel_mass), walk
+            start,
+            TaskType(request.task_type),
+            position,
+            rotation,
+            float(request.panel_mass),
+            walk,
+            angle_adjustment=conversions.vector_from_message(request.angle_adjustment, "angle_adjustment"),
         )
         return motion, "install"
 

@@ -41,6 +41,11 @@ def rotation_z(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def rotation_y(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
 def angle_between(rotation_a: np.ndarray, rotation_b: np.ndarray) -> float:
     """Geodesic distance [rad] between two rotations."""
     return float(np.linalg.norm(pin.log3(np.asarray(rotation_a).T @ np.asarray(rotation_b))))

@@ -18,8 +18,9 @@ import pinocchio as pin
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.leg_kinematics import LegKinematics
 from curtainbot_model.model_report import build_model_with_payload
+from curtainbot_planner.exceptions import PlannerConfigError
 from curtainbot_planner.planner_config import ArmConfig
-from curtainbot_planner.rotations import quaternion_from_rotation
+from curtainbot_planner.rotations import quaternion_from_rotation, rotation_y, rotation_z
 
 MAX_IK_STEP = 0.25  # [rad] largest joint change of one IK iteration
 
@@ -53,33 +54,66 @@ class WholeBodyModel:
         self.arm_upper = np.array([robot.joint(n).upper for n in self.arm_joint_names])
         self.ee_frame = self.model.getFrameId("ee_link")
         self._q = pin.neutral(self.model)
+        self._check_arm_structure()
+        self._wrist_joint = self.model.getJointId("manip_2")
+        self._slew_axis = self.model.jointPlacements[self.model.getJointId("arm_1")].translation.copy()
+        wrist_0 = self._wrist_in_base(np.zeros(6))
+        ee_p0, ee_r0 = self.ee_pose_in_base(np.zeros(6))
+        self._wrist_to_ee = ee_r0.T @ (ee_p0 - wrist_0)  # [m] in ee_link; fixed, as manip_3 rolls about it
         self.carry_joint_positions = np.clip(np.asarray(arm.carry_joint_positions), self.arm_lower, self.arm_upper)
         self._seeds, self._seed_keys = self._build_seed_table()
 
-    def _build_seed_table(self, points: int = 7) -> tuple[np.ndarray, np.ndarray]:
-        """Arm configurations over a grid of the four pitch joints (slew and roll at zero),
-        keyed by ee_link's (radial distance, height, pitch) in the slew plane: IK seeds."""
-        grids = [np.linspace(lo, hi, points) for lo, hi in zip(self.arm_lower[1:5], self.arm_upper[1:5])]
-        mesh = np.array(np.meshgrid(*grids, indexing="ij")).reshape(4, -1).T
+    def _check_arm_structure(self) -> None:
+        """The seeds assume the arm of config/robot.yaml: a slew (z), three pitch joints (-y:
+        boom, jib, pitch module), a yaw module (z) and a roll module (x); refuse another."""
+        expected = ((0, 0, 1), (0, -1, 0), (0, -1, 0), (0, -1, 0), (0, 0, 1), (1, 0, 0))
+        axes = tuple(tuple(round(a) for a in self.robot.joint(n).axis) for n in self.arm_joint_names)
+        if axes != expected:
+            raise PlannerConfigError(
+                f"robot arm.chain axes {list(axes)}: the planner's arm IK needs arm_1..manip_3 about "
+                f"{list(expected)} (slew, three pitch joints, yaw, roll)"
+            )
+
+    def _build_seed_table(self, points: int = 11) -> tuple[np.ndarray, np.ndarray]:
+        """Arm configurations over a grid of the three pitch joints (slew, yaw and roll at
+        zero), keyed by the wrist point's (radial distance, height) from the slew axis and
+        the pitch of the chain there: IK seeds. The wrist point is the yaw module's axis
+        (manip_2's origin); everything after it lies along ee_link's x."""
+        grids = [np.linspace(lo, hi, points) for lo, hi in zip(self.arm_lower[1:4], self.arm_upper[1:4])]
+        mesh = np.array(np.meshgrid(*grids, indexing="ij")).reshape(3, -1).T
         seeds = np.zeros((len(mesh), 6))
-        seeds[:, 1:5] = mesh
+        seeds[:, 1:4] = mesh
         keys = []
         for q in seeds:
-            p, r = self.ee_pose_in_base(q)
-            keys.append([p[0], p[2], math.atan2(r[2, 0], math.hypot(r[0, 0], r[1, 0]))])
+            wrist = self._wrist_in_base(q)
+            keys.append([wrist[0] - self._slew_axis[0], wrist[2], float(np.sum(q[1:4]))])
         return seeds, np.array(keys)
 
+    def _wrist_in_base(self, arm_q: np.ndarray) -> np.ndarray:
+        """Origin of the yaw module's joint (manip_2) in base_link [m]."""
+        self.ee_pose_in_base(arm_q)
+        return self.data.oMi[self._wrist_joint].translation.copy()
+
     def seed_for(self, target_p_in_base: np.ndarray, target_r_in_base: np.ndarray) -> np.ndarray:
-        """The seed configuration nearest the target (slew turned towards it, roll matched)."""
-        x_axis = target_r_in_base[:, 0]
-        pitch = math.atan2(x_axis[2], math.hypot(x_axis[0], x_axis[1]))
-        slew = math.atan2(target_p_in_base[1], target_p_in_base[0])
-        radial = math.hypot(target_p_in_base[0], target_p_in_base[1])
-        key = np.array([radial, target_p_in_base[2], pitch])
+        """The seed configuration nearest the target: the slew turned towards the wrist point
+        (ee_link's position less the wrist-to-ee offset along the target's axes), the pitch
+        joints from the table, yaw and roll from the target's orientation in the slew plane,
+        R = Ry(-pitch) Rz(yaw) Rx(roll) (the pitch joints turn about -y)."""
+        target_p, target_r = np.asarray(target_p_in_base), np.asarray(target_r_in_base)
+        wrist = target_p - target_r @ self._wrist_to_ee
+        slew = math.atan2(wrist[1] - self._slew_axis[1], wrist[0] - self._slew_axis[0])
+        in_plane = rotation_z(-slew) @ target_r
+        x_axis = in_plane[:, 0]
+        pitch = math.atan2(x_axis[2], x_axis[0])
+        yaw = math.asin(max(-1.0, min(1.0, float(x_axis[1]))))
+        rest = rotation_z(-yaw) @ rotation_y(pitch) @ in_plane  # Rx(roll)
+        roll = math.atan2(rest[2, 1], rest[1, 1])
+        radial = math.hypot(wrist[0] - self._slew_axis[0], wrist[1] - self._slew_axis[1])
+        key = np.array([radial, wrist[2], pitch])
         index = int(np.argmin(np.sum(((self._seed_keys - key) * np.array([1.0, 1.0, 0.5])) ** 2, axis=1)))
         seed = self._seeds[index].copy()
-        seed[0] = np.clip(slew, self.arm_lower[0], self.arm_upper[0])
-        return seed
+        seed[0], seed[4], seed[5] = slew, yaw, roll
+        return np.clip(seed, self.arm_lower, self.arm_upper)
 
     def _model(self, payload_mass: float) -> tuple[pin.Model, pin.Data]:
         key = round(float(payload_mass), 6)
@@ -117,9 +151,9 @@ class WholeBodyModel:
         """Arm joint angles putting ee_link at the target pose in odom, the trunk held fixed.
 
         Damped least squares on the 6 arm joints, projected onto the joint limits after each
-        step. The arm has no wrist yaw: ee_link's x axis always lies in the plane of arm_1's
-        slew, so some poses are reachable only approximately; `converged` says whether the
-        remaining errors are within the configured tolerances.
+        step, from `initial` or else from the seed table; `converged` says whether the
+        remaining errors are within the configured tolerances (a pose that needs a joint
+        past its limit is reached only approximately).
         """
         target_p = trunk_rotation.T @ (np.asarray(target_position) - trunk_position)
         target_r = trunk_rotation.T @ np.asarray(target_rotation)

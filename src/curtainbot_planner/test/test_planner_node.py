@@ -28,7 +28,7 @@ from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
 from curtainbot_msgs.msg import EndEffectorTarget, TrunkTarget
 from curtainbot_planner.conversions import pose_from_message, pose_message
 from curtainbot_planner.planner_config import planner_config_from_dict, unflatten_parameters
-from curtainbot_planner.rotations import rotation_from_rpy
+from curtainbot_planner.rotations import angle_between, rotation_from_rpy
 from curtainbot_planner.whole_body_model import WholeBodyModel
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
@@ -41,7 +41,7 @@ FAST = {  # a quicker gait and shorter phases, so that each goal takes seconds
     "state_timeout": 4.0,  # two cores shared with other test runs: allow the echo to lag
     **{
         f"task.phases.{name}.duration": 1.0
-        for name in ("pick", "lift", "approach", "align", "release", "retract")  # dock keeps its slow 5 s
+        for name in ("pick", "lift", "approach", "adjust", "align", "release", "retract")  # dock keeps its slow 5 s
     },
 }
 
@@ -52,6 +52,7 @@ class Machine:
     def __init__(self, node, model, echo: bool = True) -> None:
         self.node, self.model, self.echo = node, model, echo
         self.trunk_targets: list[tuple[float, TrunkTarget]] = []
+        self.ee_targets: list[EndEffectorTarget] = []
         self.diagnostics: list[str] = []
         self.arm_q = model.carry_joint_positions.copy()
         self.trunk = None
@@ -69,6 +70,7 @@ class Machine:
     def ee_callback(self, message: EndEffectorTarget) -> None:
         if self.trunk is None:
             return
+        self.ee_targets.append(message)
         position, rotation = pose_from_message(message.pose)  # same sample as the trunk target just before
         result = self.model.solve_arm_ik(
             *self.trunk, position, rotation, self.arm_q, iterations=20, seed_fallback=False
@@ -244,6 +246,47 @@ def test_install_panel_runs_its_phases_and_docks(graph) -> None:
     seen = [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
     assert seen == ["pick", "lift", "approach", "align", "dock", "release", "retract"]
     assert max(f.position_error for f in feedback if f.phase == "dock") < 0.005  # tracked while docking
+
+
+def stamp_of(message) -> float:
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+@pytest.mark.timeout(150)
+def test_install_panel_adjusts_the_angle_while_walking_along_the_facade(graph) -> None:
+    """The operator's angle adjustment: 10 deg turned in the adjust phase while the trunk
+    walks along the facade; the panel then docks at the target. (The echo here lags the
+    targets by up to ~0.1 s on a loaded machine, a tracking error of lag x walk speed:
+    0.02 m/s keeps it inside the 3 mm docking tolerance; the tracking of the plan itself
+    at 0.05 m/s is test_installation's.)"""
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0, walk_while_installing=True)
+    goal.panel_target.header.frame_id = "odom"
+    target_rotation = np.eye(3)  # the facade runs along odom y
+    goal.panel_target.pose = pose_message(np.array([2.4, 0.1, 1.6]), target_rotation)
+    goal.walk_velocity.linear.y = 0.02
+    goal.angle_adjustment.z = math.radians(10.0)
+    feedback: list = []
+    _, handle = send(helper, InstallPanel, "install_panel", goal, feedback)
+    assert handle.accepted
+    response = result_of(handle, 90.0)
+    # success: every phase, adjust included, ended within its tolerance (the node's monitor)
+    assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+    assert response.result.final_position_error <= 0.003
+    assert response.result.final_orientation_error <= math.radians(0.5)
+    phases = [f.phase for f in feedback]
+    seen = [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
+    assert seen == ["pick", "lift", "approach", "adjust", "align", "dock", "release", "retract"]
+    adjusting = [m for m in machine.ee_targets if m.phase == "adjust"]
+    first, last = (pose_from_message(m.pose)[1] for m in (adjusting[0], adjusting[-1]))
+    assert math.degrees(angle_between(first, last)) == pytest.approx(10.0, abs=0.05)  # the commanded change
+    assert angle_between(last, target_rotation) < math.radians(0.05)
+    window = (stamp_of(adjusting[0]), stamp_of(adjusting[-1]))
+    along = [m.twist.linear.y for _, m in machine.trunk_targets if window[0] <= stamp_of(m) <= window[1]]
+    assert along and min(along) >= 0.02 - 1e-6  # walking along the facade meanwhile
+    errors = [(f.position_error, f.orientation_error) for f in feedback if f.phase == "adjust"]
+    assert errors and np.all(np.isfinite(errors))  # the adjust phase's tracking is reported
 
 
 @pytest.mark.parametrize("graph", [False], indirect=True)

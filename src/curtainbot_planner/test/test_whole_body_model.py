@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
+import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from curtainbot_model.config import parse_robot_config
+from curtainbot_planner.exceptions import PlannerConfigError
+from curtainbot_planner.whole_body_model import WholeBodyModel
 
 
 @settings(max_examples=15, deadline=None)
@@ -23,15 +31,45 @@ def test_arm_ik_reaches_poses_the_arm_can_take(planner, fractions, yaw, height) 
     assert np.all(result.joint_positions >= model.arm_lower) and np.all(result.joint_positions <= model.arm_upper)
 
 
-def test_arm_ik_reports_a_pose_off_the_slew_plane_as_not_converged(planner) -> None:
-    """ee_link's x axis always lies in arm_1's slew plane (no wrist yaw): a panel yawed
-    against the direction to it cannot be held exactly."""
+def test_arm_ik_holds_a_panel_square_to_a_facade_off_the_slew_plane(planner) -> None:
+    """The wrist yaw (manip_2) lets ee_link's x leave arm_1's slew plane: a panel to the
+    left of straight ahead but facing straight ahead is held exactly, the yaw turning
+    against the slew (arm_2 + arm_3 + manip_1 = 0 keeps the panel vertical)."""
     model = planner.model
     trunk_p, trunk_r = np.array([0.0, 0.0, 0.84]), np.eye(3)
     target_p = np.array([2.3, 0.6, 1.6])  # to the left of straight ahead...
     result = model.solve_arm_ik(trunk_p, trunk_r, target_p, np.eye(3))  # ...but facing straight ahead
+    assert result.converged, result
+    got_p, got_r = model.ee_pose_in_world(trunk_p, trunk_r, result.joint_positions)
+    assert np.linalg.norm(got_p - target_p) <= planner.config.arm.ik_position_tolerance
+    assert np.linalg.norm(pin.log3(got_r.T)) <= planner.config.arm.ik_orientation_tolerance
+    robot = planner.robot
+    ee_origin = next(xyz for frame, _, xyz in robot.fixed_frames if frame == "ee_link")
+    behind = robot.joint("manip_3").origin_xyz[0] + ee_origin[0]  # manip_2's axis, behind ee_link along its x
+    wrist = target_p - behind * np.array([1.0, 0.0, 0.0]) - trunk_p
+    slew, yaw = result.joint_positions[0], result.joint_positions[4]
+    assert slew == pytest.approx(np.arctan2(wrist[1], wrist[0] - robot.arm_mount_xyz[0]), abs=1e-3)
+    assert yaw == pytest.approx(-slew, abs=1e-3)
+
+
+def test_arm_ik_reports_a_panel_turned_past_the_wrist_yaw_as_not_converged(planner) -> None:
+    """Facing sideways (90 deg) straight ahead of the robot needs about 1.9 rad of yaw on
+    top of the slew the position fixes, beyond manip_2's limits."""
+    model = planner.model
+    trunk_p, trunk_r = np.array([0.0, 0.0, 0.84]), np.eye(3)
+    target_r = pin.rpy.rpyToMatrix(0.0, 0.0, np.pi / 2.0)
+    result = model.solve_arm_ik(trunk_p, trunk_r, np.array([2.3, 0.0, 1.6]), target_r)
     assert not result.converged
     assert result.orientation_error > planner.config.arm.ik_orientation_tolerance
+
+
+def test_an_arm_without_the_wrist_yaw_is_refused(planner) -> None:
+    """The IK seeds rely on slew, three pitch joints, yaw, roll: the former two-pitch
+    manipulator (manip_2 about -y) is refused with the axes, not planned badly."""
+    raw = yaml.safe_load(Path(planner.robot.source).read_text())
+    raw["arm"]["chain"][4]["axis"] = [0, -1, 0]
+    with pytest.raises(PlannerConfigError, match=r"arm\.chain axes"):
+        WholeBodyModel(parse_robot_config(raw, Path("two_pitch.yaml")), planner.config.arm)
 
 
 def test_leg_joint_positions_put_the_feet_on_their_footholds(planner) -> None:

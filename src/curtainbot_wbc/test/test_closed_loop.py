@@ -1,8 +1,7 @@
 """Closed loop without ROS: the WBC's torques drive Pinocchio's constrained dynamics (an
 independent KKT solve with the six feet as rigid point contacts); the end-effector
 converges on a target 5 cm away while the trunk bobs 2 cm up and down (a motion the arm's
-pitch joints can compensate; a sideways one conflicts with the ee's orientation and the
-trunk, the lower priority, gives way)."""
+pitch joints compensate)."""
 
 from __future__ import annotations
 
