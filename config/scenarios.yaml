@@ -26,6 +26,45 @@ scenarios:
       max_stance_foot_slip: 0.01    # [m] horizontal travel of a stance foot
       max_trunk_tilt_deg: 3.0
 
+  wall_walking:
+    description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.05 m/s along the facade"
+    start: [0.0, -0.5, 0.0]
+    goal:
+      action: install_panel
+      task: wall
+      target_position: [2.5, 0.0, 1.6]
+      target_rpy: [0.0, 0.0, 0.0]
+      panel_mass: 100.0
+      walk_velocity: [0.0, 0.05, 0.0]
+    time_limit: 60.0
+    bounds:
+      min_walk_speed_during_docking: 0.05  # [m/s] trunk, horizontal, from align start to dock end
+      dock_ee_position_rms: 0.005
+      dock_ee_orientation_rms_deg: 0.5
+      final_docking_error: 0.003
+      final_docking_orientation_error_deg: 0.5
+
+  pose_adjust_walking:
+    description: "paper experiment 3: the held panel (100 kg) turned 10 deg about the vertical while the trunk walks 0.05 m/s along the facade, then docked"
+    start: [0.0, -0.7, 0.0]
+    goal:
+      action: install_panel
+      task: wall
+      target_position: [2.4, 0.0, 1.6]
+      target_rpy: [0.0, 0.0, 0.0]
+      panel_mass: 100.0
+      walk_velocity: [0.0, 0.05, 0.0]
+      angle_adjustment: [0.0, 0.0, 0.17453292519943295]
+    time_limit: 70.0
+    bounds:
+      min_walk_speed_during_docking: 0.05
+      adjust_ee_position_rms: 0.005
+      adjust_ee_orientation_rms_deg: 0.5
+      dock_ee_position_rms: 0.005
+      dock_ee_orientation_rms_deg: 0.5
+      final_docking_error: 0.003
+      final_docking_orientation_error_deg: 0.5
+
   wall_standing:
     description: wall panel (100 kg) onto a facade mark 2.5 m ahead, walking slowly toward it
     goal:
@@ -43,11 +82,11 @@ scenarios:
       final_docking_orientation_error_deg: 0.5
 
   ceiling:
-    description: "paper experiment 4: ceiling panel (100 kg) pressed up onto a 3.2 m ceiling"
+    description: "paper experiment 4: ceiling panel (100 kg) pressed up onto a 3.4 m ceiling"
     goal:
       action: install_panel
       task: ceiling
-      target_position: [1.5, 0.0, 3.2]
+      target_position: [1.2, 0.0, 3.4]
       target_rpy: [0.0, -1.5707963267948966, 0.0]
       panel_mass: 100.0
     time_limit: 60.0

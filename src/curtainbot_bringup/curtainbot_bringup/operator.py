@@ -63,6 +63,8 @@ def install_goal(goal: Goal) -> InstallPanel.Goal:
     vx, vy, wz = goal.walk_velocity
     message.walk_while_installing = any(v != 0.0 for v in goal.walk_velocity)
     message.walk_velocity.linear.x, message.walk_velocity.linear.y, message.walk_velocity.angular.z = vx, vy, wz
+    adjustment = message.angle_adjustment
+    adjustment.x, adjustment.y, adjustment.z = (float(v) for v in goal.angle_adjustment)
     return message
 
 

@@ -46,7 +46,7 @@ class Goal:
     panel_mass: float = 0.0
     walk_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m/s, m/s, rad/s] in odom (vx, vy, wz)
     angle: float = 0.0  # [rad] turn_in_place
-    adjust_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [rad] panel turn while walking (install_panel)
+    angle_adjustment: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [rad] rotation vector in odom: the panel turned while walking
 
     @property
     def target_rotation(self) -> np.ndarray:
@@ -95,7 +95,7 @@ def _goal(raw: dict[str, Any], where: str) -> Goal:
             _floats(raw.get("target_rpy", (0, 0, 0)), 3, f"{where}.target_rpy"),
             float(raw.get("panel_mass", 100.0)),
             _floats(raw.get("walk_velocity", (0, 0, 0)), 3, f"{where}.walk_velocity"),
-            adjust_rpy=_floats(raw.get("adjust_rpy", (0, 0, 0)), 3, f"{where}.adjust_rpy"),
+            angle_adjustment=_floats(raw.get("angle_adjustment", (0, 0, 0)), 3, f"{where}.angle_adjustment"),
         )
     if action == "turn_in_place":
         return Goal(action, angle=float(raw["angle"]))
