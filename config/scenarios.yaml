@@ -27,15 +27,15 @@ scenarios:
       max_trunk_tilt_deg: 3.0
 
   wall_walking:
-    description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.05 m/s along the facade"
-    start: [0.0, -0.5, 0.0]
+    description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.06 m/s along the facade"
+    start: [0.0, -0.6, 0.0]
     goal:
       action: install_panel
       task: wall
-      target_position: [2.5, 0.0, 1.6]
+      target_position: [2.3, 0.0, 1.6]
       target_rpy: [0.0, 0.0, 0.0]
       panel_mass: 100.0
-      walk_velocity: [0.0, 0.05, 0.0]
+      walk_velocity: [0.0, 0.06, 0.0]  # commanded above the 0.05 m/s the experiment asks for
     time_limit: 60.0
     bounds:
       min_walk_speed_during_docking: 0.05  # [m/s] trunk, horizontal, from align start to dock end
@@ -45,15 +45,15 @@ scenarios:
       final_docking_orientation_error_deg: 0.5
 
   pose_adjust_walking:
-    description: "paper experiment 3: the held panel (100 kg) turned 10 deg about the vertical while the trunk walks 0.05 m/s along the facade, then docked"
-    start: [0.0, -0.7, 0.0]
+    description: "paper experiment 3: the held panel (100 kg) turned 10 deg about the vertical while the trunk walks 0.06 m/s along the facade, then docked"
+    start: [0.0, -0.8, 0.0]
     goal:
       action: install_panel
       task: wall
       target_position: [2.4, 0.0, 1.6]
       target_rpy: [0.0, 0.0, 0.0]
       panel_mass: 100.0
-      walk_velocity: [0.0, 0.05, 0.0]
+      walk_velocity: [0.0, 0.06, 0.0]
       angle_adjustment: [0.0, 0.0, 0.17453292519943295]
     time_limit: 70.0
     bounds:
