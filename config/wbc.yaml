@@ -18,6 +18,7 @@ levels:
   - [posture, torque, contact_forces]
 
 rate: 500.0                    # [Hz] control rate
+status_rate: 100.0             # [Hz] wbc_status, the latest cycle's (its nested messages cost ~1 ms to build and every subscriber's time to read)
 stale_timeout: 0.1             # [s] inputs older than this hold the last safe posture
 backend: daqp                  # daqp (direct, persistent) | qpsolvers:<solver> e.g. qpsolvers:proxqp
 

@@ -29,6 +29,7 @@ class TaskGains:
 class WbcConfig:
     levels: tuple[tuple[str, ...], ...]  # task levels 2.. in priority order (level 1 is physics)
     rate: float  # [Hz]
+    status_rate: float  # [Hz] wbc_status (each the latest cycle's), at most the rate
     stale_timeout: float  # [s]
     backend: str
     friction_coefficient: float
@@ -96,6 +97,7 @@ def parse_wbc_config(raw: dict[str, Any]) -> WbcConfig:
     config = WbcConfig(
         levels=levels,
         rate=_number(raw, "rate"),
+        status_rate=_number(raw, "status_rate"),
         stale_timeout=_number(raw, "stale_timeout"),
         backend=backend,
         friction_coefficient=_number(raw, "friction_coefficient"),

@@ -1,8 +1,8 @@
 """The `wbc` node: the whole-body controller at a fixed rate.
 
 Subscribes to the planner's targets (trunk_target, end_effector_target,
-swing_foot_targets) and the state (joint_states, base_state); publishes joint_commands,
-wbc_status and diagnostics every cycle. Inputs that are missing, stale (stamp older than
+swing_foot_targets) and the state (joint_states, base_state); publishes joint_commands
+every cycle, wbc_status at status_rate (and when a hold starts or ends), diagnostics at 2 Hz. Inputs that are missing, stale (stamp older than
 stale_timeout on the node's clock, sim time included) or invalid hold the last safe
 posture; the reason is logged once per episode and reported on wbc_status and
 diagnostics. The solve itself never produces a non-finite command (the core falls back).
@@ -58,6 +58,7 @@ class WbcNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self._episode_reason = ""
         self._diagnostics_every = max(1, round(rate / 2.0))  # 2 Hz, and at every change of episode
+        self._status_every = max(1, round(rate / min(self.config.status_rate, rate)))
         self._cycle = 0
         self.create_timer(1.0 / rate, self.control_callback)
         self.get_logger().info(f"wbc at {rate:.0f} Hz, levels {self.config.levels}, backend {self.config.backend}")
@@ -67,6 +68,13 @@ class WbcNode(Node):
         command = self.cycle.run(self.latest, conversions.stamp_seconds(now_msg))
         changed = self._report_episode(command.fallback_reason)
         self.command_publisher.publish(conversions.joint_command(command, self.robot.joint_names, now_msg))
+        if changed or self._cycle % self._status_every == 0:
+            self._publish_status(command, now_msg)
+        self._cycle += 1
+        if changed or self._cycle % self._diagnostics_every == 0:
+            self._publish_diagnostics(command, now_msg)
+
+    def _publish_status(self, command, now_msg) -> None:
         self.status_publisher.publish(
             conversions.wbc_status(
                 command,
@@ -78,9 +86,6 @@ class WbcNode(Node):
                 now_msg,
             )
         )
-        self._cycle += 1
-        if changed or self._cycle % self._diagnostics_every == 0:
-            self._publish_diagnostics(command, now_msg)
 
     def _report_episode(self, reason: str) -> bool:
         """Log a fallback once when it starts and once when it ends; True on a change."""
