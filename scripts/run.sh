@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
-# The README's main-job command. Bootstraps, then runs the most complete job that exists.
-# Until the closed-loop simulation lands (issue 7: the whole graph in MuJoCo on the mock
-# CAN bus, installing a wall panel while walking, with a bag and a report), that is the
-# robot-model report: reach, installation height, strokes and hydraulic torque reserve
-# of the arm with the 100 kg panel, from the generated URDF in Pinocchio.
+# The README's main-job command. Bootstraps, then runs the whole graph in simulation on the
+# mock CAN bus: the 100 kg wall panel docked while the trunk walks along the facade
+# (scenario wall_walking of config/scenarios.yaml), with a progress line, a recorded bag
+# (MCAP), the driver's CAN log, a report with plots and summary.json under runs/<time>_wall_walking/.
+# Extra arguments go to run_scenario (e.g. another scenario: bash scripts/run.sh ceiling).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=scripts/bootstrap.sh
 source "$WS/scripts/bootstrap.sh"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"
-
-run_dir="$WS/runs/$(date -u +%Y%m%dT%H%M%SZ)"
-mkdir -p "$run_dir"
-echo "[run] main job: robot-model report (the simulation job replaces it when issue 7 lands)"
-"$WS/install/curtainbot_model/lib/curtainbot_model/model_report" --output "$run_dir/model_report.json"
-echo "[run] report: $run_dir/model_report.json"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+scenario="${1:-wall_walking}"
+[[ $# -gt 0 ]] && shift
+echo "[run] main job: scenario $scenario in simulation (ROS_DOMAIN_ID=$ROS_DOMAIN_ID); a few minutes on 2 cores"
+cd "$WS"
+exec "$WS/install/curtainbot_bringup/lib/curtainbot_bringup/run_scenario" "$scenario" --output "$WS/runs" "$@"
