@@ -141,12 +141,17 @@ def test_a_file_that_is_not_a_parameter_file_of_its_nodes_is_refused() -> None:
 
 
 def test_missing_executables_are_named_before_anything_starts() -> None:
+    graph = sim_graph(record="/tmp/unused")
+    missing = (
+        GraphProcess("machine", "curtainbot_no_sim", "machine", ("simulation",)),
+        GraphProcess("recorder", "curtainbot_no_bags", "bag_recorder", ("bag_recorder",)),
+    )
     with pytest.raises(GraphError) as error:
-        build_commands(sim_graph(record="/tmp/unused"))
+        build_commands(Graph("sim", (*graph.processes[1:3], *missing)))
     problems = error.value.problems
     assert len(problems) == 2, problems  # wbc and planner resolve; each missing package is reported once
-    assert "process 'machine': executable 'machine' of package 'curtainbot_sim' not found" in problems[0]
-    assert "process 'bag_recorder': executable 'bag_recorder' of package 'curtainbot_bags' not found" in problems[1]
+    assert "process 'machine': executable 'machine' of package 'curtainbot_no_sim' not found" in problems[0]
+    assert "process 'recorder': executable 'bag_recorder' of package 'curtainbot_no_bags' not found" in problems[1]
     absent = GraphProcess("wbc", "curtainbot_wbc", "no_such_node", ("wbc",))
     with pytest.raises(GraphError, match=r"not found: no executable .*/lib/curtainbot_wbc/no_such_node"):
         build_command(absent)

@@ -10,7 +10,7 @@ import sys
 
 import curtainbot_bringup
 
-ROS_MODULES = {"graph_probe"}  # the one module that talks DDS
+ROS_MODULES = {"graph_probe", "operator", "scenario_runner"}  # the modules that talk DDS
 
 
 def test_importing_the_core_imports_no_rclpy_and_no_launch() -> None:

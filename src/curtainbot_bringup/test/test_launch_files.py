@@ -21,7 +21,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 
 from curtainbot_bringup.commands import PROCESS_ENVIRONMENT, SIGINT_TIMEOUT, SIGTERM_TIMEOUT, build_commands
 from curtainbot_bringup.exceptions import GraphError
-from curtainbot_bringup.graph import GRAPHS, Graph, build_graph, planner_process, wbc_process
+from curtainbot_bringup.graph import GRAPHS, Graph, GraphProcess, build_graph, planner_process, wbc_process
 from curtainbot_bringup.launch_description import launch_nodes
 
 LAUNCH_DIR = Path(get_package_share_directory("curtainbot_bringup")) / "launch"
@@ -78,5 +78,6 @@ def test_launch_nodes_run_the_command_lines_of_run_graph(hydraulics_sim) -> None
 
 
 def test_launch_refuses_what_run_graph_refuses() -> None:
-    with pytest.raises(GraphError, match="executable 'machine' of package 'curtainbot_sim' not found"):
-        launch_nodes(build_graph("sim"))
+    missing = GraphProcess("machine", "curtainbot_no_sim", "machine", ("simulation",))
+    with pytest.raises(GraphError, match="executable 'machine' of package 'curtainbot_no_sim' not found"):
+        launch_nodes(Graph("test", (missing,)))

@@ -91,8 +91,16 @@ def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> 
 
 
 def test_a_missing_executable_is_named_and_nothing_starts(tmp_path, run_graph) -> None:
+    # A workspace without the simulation and the recorder: their prefixes off the ament index.
+    prefixes = os.environ["AMENT_PREFIX_PATH"].split(os.pathsep)
+    kept = [p for p in prefixes if not p.rstrip("/").endswith(("curtainbot_sim", "curtainbot_bags"))]
+    assert len(kept) == len(prefixes) - 2
     result = subprocess.run(
-        [str(run_graph), "sim", "--record", str(tmp_path / "bag")], capture_output=True, text=True, timeout=30
+        [str(run_graph), "sim", "--record", str(tmp_path / "bag")],
+        capture_output=True,
+        text=True,
+        timeout=30,
+        env={**os.environ, "AMENT_PREFIX_PATH": os.pathsep.join(kept)},
     )
     assert result.returncode == 2
     assert "process 'machine': executable 'machine' of package 'curtainbot_sim' not found" in result.stderr

@@ -46,7 +46,11 @@ class Goal:
     panel_mass: float = 0.0
     walk_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m/s, m/s, rad/s] in odom (vx, vy, wz)
     angle: float = 0.0  # [rad] turn_in_place
-    angle_adjustment: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [rad] rotation vector in odom: the panel turned while walking
+    angle_adjustment: tuple[float, float, float] = (
+        0.0,
+        0.0,
+        0.0,
+    )  # [rad] rotation vector in odom: the panel turned while walking
 
     @property
     def target_rotation(self) -> np.ndarray:

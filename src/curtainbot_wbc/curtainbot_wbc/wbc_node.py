@@ -2,7 +2,8 @@
 
 Subscribes to the planner's targets (trunk_target, end_effector_target,
 swing_foot_targets) and the state (joint_states, base_state); publishes joint_commands
-every cycle, wbc_status at status_rate (and when a hold starts or ends), diagnostics at 2 Hz. Inputs that are missing, stale (stamp older than
+every cycle, wbc_status at status_rate (and when a hold starts or ends), diagnostics at
+2 Hz. Inputs that are missing, stale (stamp older than
 stale_timeout on the node's clock, sim time included) or invalid hold the last safe
 posture; the reason is logged once per episode and reported on wbc_status and
 diagnostics. The solve itself never produces a non-finite command (the core falls back).
