@@ -115,9 +115,14 @@ def test_physics_waits_for_a_silent_wbc_and_resumes(robot, machine_process) -> N
         stalled = probe.clock()
         assert stalled <= stamped + simulation.max_command_lag + simulation.period + 0.05
         assert simulation.waits > 0
-        command.header.stamp = probe.last["/clock"].clock
-        publisher.publish(command)
-        assert probe.spin_until(lambda: probe.clock() > stalled + 0.002, 10.0)
+
+        # Lockstep: each command stamped with the newest tick releases the next one.
+        def answer() -> bool:
+            command.header.stamp = probe.last["/clock"].clock
+            publisher.publish(command)
+            return probe.clock() > stalled + 0.02
+
+        assert probe.spin_until(answer, 10.0)
     finally:
         probe.close()
 
@@ -130,7 +135,8 @@ def test_suction_command_picks_the_panel(machine_process) -> None:
         assert probe.spin_until(lambda: probe.clock() > 0.1, 30.0)
         target = EndEffectorTarget(suction_on=True, payload_mass=100.0, phase="pick")
         target.header.stamp = probe.last["/clock"].clock
-        assert probe.spin_until(lambda: publisher.publish(target) or simulation.machine.suction, 10.0)
-        assert any("panel picked" in event for event in simulation.events)
+        picked = lambda: any("panel picked" in event for event in simulation.events)  # noqa: E731
+        assert probe.spin_until(lambda: publisher.publish(target) or picked(), 10.0), simulation.events
+        assert simulation.machine.suction
     finally:
         probe.close()
