@@ -171,7 +171,7 @@ def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     return quaternion
 
 
-def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float) -> list[Metric]:
+def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float, foot_radius: float) -> list[Metric]:
     """Fixed-point turning: heading reached, base drift, stance-foot slip."""
     base = bag["/base_state"]
     base_t = base.stamp()
@@ -180,7 +180,7 @@ def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: flo
     yaw = np.unwrap(_yaw(_quaternions(base, "pose.pose.orientation")[after]))
     drift = float(np.linalg.norm(xy - xy[0], axis=1).max())
     turned = float(yaw[-1] - yaw[0])
-    slip = max_stance_slip(bag)
+    slip = max_stance_slip(bag, foot_radius)
     return [
         Metric(
             "heading_error_deg",
@@ -193,14 +193,24 @@ def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: flo
     ]
 
 
-def max_stance_slip(bag) -> float:
-    """Largest horizontal travel of a foot during a stance (from TOUCHDOWN_SETTLE after touchdown)."""
+def max_stance_slip(bag, foot_radius: float) -> float:
+    """Largest horizontal travel, during a stance (from TOUCHDOWN_SETTLE after touchdown), of
+    the foot sphere's material point that touched the ground then: a sphere that rolls moves
+    its centre without slipping, the point in contact stays where it is."""
     targets = bag["/swing_foot_targets"]
     target_t = targets.stamp()
     contact = np.array([[bool(foot.in_contact) for foot in message.feet] for message in targets.messages])
     feet = bag[FEET]
     feet_t = feet.stamp()
-    positions = np.array([[[p.position.x, p.position.y] for p in message.poses] for message in feet.messages])
+    centres = np.array(
+        [[[p.position.x, p.position.y, p.position.z] for p in message.poses] for message in feet.messages]
+    )
+    quaternions = np.array(
+        [
+            [[p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z] for p in message.poses]
+            for message in feet.messages
+        ]
+    )
     in_contact = contact[_nearest(target_t, feet_t)]  # (N, 6) per ground-truth sample
     worst = 0.0
     for leg in range(in_contact.shape[1]):
@@ -214,9 +224,25 @@ def max_stance_slip(bag) -> float:
             settled = np.flatnonzero(feet_t[start:end] >= feet_t[start] + TOUCHDOWN_SETTLE) + start
             if settled.size < 2:
                 continue
-            path = positions[settled, leg]
-            worst = max(worst, float(np.linalg.norm(path - path[0], axis=1).max()))
+            rotations = _rotations(quaternions[settled, leg])
+            below = rotations[0].T @ np.array([0.0, 0.0, -foot_radius])  # the touching point, in the foot
+            path = centres[settled, leg] + rotations @ below
+            worst = max(worst, float(np.linalg.norm((path - path[0])[:, :2], axis=1).max()))
     return worst
+
+
+def _rotations(q: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices of (N, 4) unit quaternions (w, x, y, z)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )
 
 
 def scenario_metrics(bag, scenario: Scenario, robot: RobotConfig, success: bool, sent_at: float) -> list[Metric]:
@@ -226,5 +252,5 @@ def scenario_metrics(bag, scenario: Scenario, robot: RobotConfig, success: bool,
     if scenario.goal.action == "install_panel":
         metrics += install_metrics(bag, scenario, bounds)
     elif scenario.goal.action == "turn_in_place":
-        metrics += turn_metrics(bag, scenario, bounds, sent_at)
+        metrics += turn_metrics(bag, scenario, bounds, sent_at, robot.legs[0].foot_radius)
     return metrics

@@ -195,6 +195,11 @@ class SimulatedMachine:
         """leg<i>_foot centres [m] in odom (6 x 3)."""
         return self.data.xpos[self.scene.foot_bodies].copy()
 
+    def foot_orientations(self) -> np.ndarray:
+        """leg<i>_foot orientations (6 x 4, w x y z): a rolling foot sphere moves its centre
+        without slipping, so slip is judged at the material point that touched down."""
+        return self.data.xquat[self.scene.foot_bodies].copy()
+
     def foot_contact_forces(self) -> np.ndarray:
         """Normal contact force [N] on each foot (sum over its contacts)."""
         forces = np.zeros(len(self.scene.foot_bodies))

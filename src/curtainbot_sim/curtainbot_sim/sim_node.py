@@ -212,9 +212,9 @@ class SimulationNode(Node):
             publisher.publish(msg)
         feet = PoseArray()
         feet.header.stamp, feet.header.frame_id = stamp, "odom"
-        for position in machine.foot_positions():
+        for position, orientation in zip(machine.foot_positions(), machine.foot_orientations(), strict=True):
             pose = Pose()
-            _fill_pose(pose, position, (1.0, 0.0, 0.0, 0.0))
+            _fill_pose(pose, position, orientation)
             feet.poses.append(pose)
         self.feet_pub.publish(feet)
 
