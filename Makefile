@@ -1,11 +1,14 @@
 # The two commands of the README. Both bootstrap what they need (scripts/bootstrap.sh).
-.PHONY: run test lint clean
+.PHONY: run test scenarios lint clean
 
 run:
 	@bash scripts/run.sh
 
 test:
 	@bash scripts/test.sh
+
+scenarios:  # the paper's experiments in simulation (tests/test_scenarios.py), ~25 min on 2 cores
+	@bash scripts/test.sh tests/test_scenarios.py -m scenario -s
 
 lint:
 	@bash -c 'source scripts/bootstrap.sh && python -m pytest tests/test_lint.py'

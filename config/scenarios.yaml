@@ -27,15 +27,15 @@ scenarios:
       max_trunk_tilt_deg: 3.0
 
   wall_walking:
-    description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.06 m/s along the facade"
-    start: [0.0, -0.6, 0.0]
+    description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.055 m/s along the facade"
+    start: [0.0, -0.55, 0.0]
     goal:
       action: install_panel
       task: wall
-      target_position: [2.3, 0.0, 1.6]
+      target_position: [2.5, 0.0, 1.6]
       target_rpy: [0.0, 0.0, 0.0]
       panel_mass: 100.0
-      walk_velocity: [0.0, 0.06, 0.0]  # commanded above the 0.05 m/s the experiment asks for
+      walk_velocity: [0.0, 0.055, 0.0]  # commanded above the 0.05 m/s the experiment asks for
     time_limit: 60.0
     bounds:
       min_walk_speed_during_docking: 0.05  # [m/s] trunk, horizontal, from align start to dock end

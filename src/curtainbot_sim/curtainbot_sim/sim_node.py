@@ -116,7 +116,6 @@ class SimulationNode(Node):
         self.last_command_stamp = -math.inf
         self.last_target_stamp = -math.inf
         self.waits = 0  # steps deferred by the command-lag gate
-        self.gated = False  # the last step waits for a command
         self.events: list[str] = []
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10)
@@ -145,8 +144,6 @@ class SimulationNode(Node):
     # Inputs --------------------------------------------------------------------------------
     def _command_callback(self, msg: JointCommand) -> None:
         self.last_command_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        if self.gated:  # lockstep: the tick's command is in, step now rather than at the next timer
-            self.step_callback()
 
     def _target_callback(self, msg: EndEffectorTarget) -> None:
         self.last_target_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -154,8 +151,6 @@ class SimulationNode(Node):
         if event:
             self.events.append(f"t={self.machine.time:.2f} s: {event}")
             self.get_logger().info(event)
-        if self.gated:
-            self.step_callback()
 
     # Stepping ------------------------------------------------------------------------------
     def _may_step(self) -> bool:
