@@ -30,7 +30,7 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
 
     run = next(_runs)
     channels = [f"bags_{run}_{name}" for name in ("legs_left", "legs_right", "arm")]
-    log = tmp_path / "can.asc"  # (.blf: the driver closes its shared BLF writer twice, which raises)
+    log = tmp_path / "can.asc"
     machine = SimulatedMachineNode(context=ros_context, config=DriverConfig(channels=tuple(channels)))
     driver = HydraulicsDriverNode(
         context=ros_context,
@@ -74,7 +74,9 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
 
     assert find_can_log(tmp_path / "bag") == log  # beside the run's bag directory
     frames = read_can_log(log)
-    assert started - 10.0 < frames.timestamp[0] < started  # the system clock, as the bag's log time
+    # On the system clock, as the bag's log time (an ASC file keeps times relative to its header
+    # date, so the first frame read back can sit on either side of `started`).
+    assert abs(frames.timestamp[0] - started) < 10.0
     timing = command_to_feedback(frames, len(robot.cylinders))
     assert sorted(timing) == list(range(30))
     latency = np.concatenate([t.latency[t.setpoint_time > started] for t in timing.values()])
