@@ -96,12 +96,6 @@ class Operator:
         if self.wbc_controlling:
             self.progress.margin = msg.support_margin
 
-    def spin_for(self, seconds: float, check: Callable[[], None]) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-            check()
-
     def _wait(self, condition: Callable[[], bool], timeout: float, what: str, check: Callable[[], None]) -> None:
         end = time.monotonic() + timeout
         while not condition():

@@ -166,14 +166,6 @@ class SimulatedMachine:
     def joint_velocities(self) -> np.ndarray:
         return self.data.qvel[self._dof].copy()
 
-    @property
-    def cylinder_extensions(self) -> np.ndarray:
-        return self.controller.extension.copy()
-
-    @property
-    def cylinder_forces(self) -> np.ndarray:
-        return self.controller.force.copy()
-
     def _pose(self, body: int) -> Pose:
         return Pose(self.data.xpos[body].copy(), self.data.xquat[body].copy())
 
