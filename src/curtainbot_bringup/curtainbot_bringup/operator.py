@@ -19,6 +19,7 @@ from std_srvs.srv import SetBool
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_msgs.action import InstallPanel, TurnInPlace
 from curtainbot_msgs.msg import WbcStatus
+from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Goal
 
 
@@ -50,15 +51,8 @@ def install_goal(goal: Goal) -> InstallPanel.Goal:
     message.panel_target.header.frame_id = "odom"
     target = message.panel_target.pose
     target.position.x, target.position.y, target.position.z = (float(v) for v in goal.target_position)
-    roll, pitch, yaw = goal.target_rpy
-    # Quaternion of R = Rz(yaw) Ry(pitch) Rx(roll).
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    target.orientation.w = cr * cp * cy + sr * sp * sy
-    target.orientation.x = sr * cp * cy - cr * sp * sy
-    target.orientation.y = cr * sp * cy + sr * cp * sy
-    target.orientation.z = cr * cp * sy - sr * sp * cy
+    o = target.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in quaternion_from_rotation(goal.target_rotation))
     message.panel_mass = float(goal.panel_mass)
     vx, vy, wz = goal.walk_velocity
     message.walk_while_installing = any(v != 0.0 for v in goal.walk_velocity)

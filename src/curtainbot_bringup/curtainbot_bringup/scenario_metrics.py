@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from curtainbot_model.config import RobotConfig
+from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Scenario
 
 GROUND_TRUTH_EE = "/sim/ee_pose"
@@ -135,7 +136,7 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
     if released.size:
         at = _nearest(ee_t, np.array([target_t[released[0]]]))[0]
         final = float(np.linalg.norm(_xyz(ee, "pose.position")[at] - goal.target_position))
-        goal_quaternion = _rotation_to_quaternion(goal.target_rotation)
+        goal_quaternion = quaternion_from_rotation(goal.target_rotation)[[3, 0, 1, 2]]  # (w, x, y, z)
         final_angle = float(_angle_between(_quaternions(ee, "pose.orientation")[at : at + 1], goal_quaternion[None])[0])
     else:
         final = final_angle = math.nan
@@ -161,14 +162,6 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
             speed = math.nan
         metrics.append(Metric("min_walk_speed_during_docking", speed, "m/s", bounds["min_walk_speed_during_docking"]))
     return metrics
-
-
-def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
-    import mujoco
-
-    quaternion = np.zeros(4)
-    mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(rotation, dtype=float).reshape(9))
-    return quaternion
 
 
 def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float, foot_radius: float) -> list[Metric]:

@@ -10,31 +10,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import yaml
 
 from curtainbot_sim.exceptions import SimConfigError
 from curtainbot_sim.scene import MountKind
 
 ACTIONS = ("install_panel", "turn_in_place", "stand")
-
-
-def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) (REP 103 fixed-axis roll, pitch, yaw)."""
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(roll),
-        math.sin(roll),
-        math.cos(pitch),
-        math.sin(pitch),
-        math.cos(yaw),
-        math.sin(yaw),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 @dataclass(frozen=True)
@@ -54,7 +36,8 @@ class Goal:
 
     @property
     def target_rotation(self) -> np.ndarray:
-        return rotation_from_rpy(*self.target_rpy)
+        """R = Rz(yaw) Ry(pitch) Rx(roll) (REP 103 fixed-axis roll, pitch, yaw)."""
+        return pin.rpy.rpyToMatrix(*(float(a) for a in self.target_rpy))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,6 @@ from hypothesis import strategies as st
 
 from curtainbot_model.urdf_generator import build_urdf
 from curtainbot_sim.exceptions import SceneError
-from curtainbot_sim.scenarios import rotation_from_rpy
 from curtainbot_sim.scene import PANEL_GROUP, ROBOT_GROUP, MountKind, build_scene
 
 
@@ -95,7 +94,7 @@ def test_panel_touches_floor_and_fixture_never_the_robot(robot, sim_config) -> N
 def _wall(target):
     from curtainbot_sim.scene import Mount
 
-    return Mount(MountKind.WALL, target, rotation_from_rpy(0.0, 0.0, 0.0))
+    return Mount(MountKind.WALL, target, pin.rpy.rpyToMatrix(0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("kind", ["flat", "rough", "stepped"])
