@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from curtainbot_bags.bag_reader import read_bag
+from curtainbot_bags.bag_reader import Bag, read_bag
 from curtainbot_bags.can_log import CanLog, find_can_log, read_can_log
 from curtainbot_bags.exceptions import BagsError
 from curtainbot_bags.metrics import analyze, not_recorded
@@ -271,11 +271,13 @@ def analyze_bag(
     can_log: str | Path | None = None,
     robot_config: str | Path | None = None,
     look_for_can_log: bool = True,
+    bag: Bag | None = None,
 ) -> dict:
     """Read the bag (and the CAN log: given, or found beside the bag), write the report and
-    the plots into output_dir, and return the metrics (as in report.json)."""
+    the plots into output_dir, and return the metrics (as in report.json). `bag`: the bag at
+    bag_path already read in full (a caller judging it too need not read it twice)."""
     output_dir = Path(output_dir)
-    bag = read_bag(bag_path)
+    bag = bag if bag is not None else read_bag(bag_path)
     robot = load_robot_config(robot_config or default_config_path())
     log_path = Path(can_log) if can_log else (find_can_log(bag_path) if look_for_can_log else None)
     log: CanLog | None = None

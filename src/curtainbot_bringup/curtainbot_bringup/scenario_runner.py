@@ -141,7 +141,7 @@ def run_scenario(
         "wall_time": time.monotonic() - wall_start,
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    report = analyze_bag(bags[-1], directory / "report")
+    report = analyze_bag(bags[-1], directory / "report", bag=bag)
     return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report)
 
 
