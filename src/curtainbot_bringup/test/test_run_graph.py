@@ -12,6 +12,7 @@ import subprocess
 import time
 
 import pytest
+from process_helpers import is_gone
 
 from curtainbot_bringup.graph_probe import wait_for_nodes
 
@@ -22,20 +23,6 @@ ROBOT_HERE = ["robot", "--set", "hydraulics_driver.interface=virtual", "--set", 
 
 def started_pids(output: str) -> dict[str, int]:
     return {name: int(pid) for name, pid in re.findall(r"\[run_graph\] started (\S+) \(pid (\d+)\)", output)}
-
-
-def is_gone(pid: int) -> bool:
-    """No process group of that id is left, and the process itself is gone or a zombie."""
-    try:
-        os.killpg(pid, 0)
-        return False
-    except ProcessLookupError:
-        pass
-    try:
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
-    except FileNotFoundError:
-        return True
 
 
 def start(run_graph, arguments: list[str], output_path) -> tuple[subprocess.Popen, object]:

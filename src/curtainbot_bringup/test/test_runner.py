@@ -14,6 +14,7 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
 from builtin_interfaces.msg import Time
+from process_helpers import is_gone
 from rosgraph_msgs.msg import Clock
 
 from curtainbot_bringup.exceptions import ProcessExitedError
@@ -25,20 +26,6 @@ from curtainbot_msgs.msg import JointCommand
 pytestmark = pytest.mark.ros
 
 SIM_START = 1000.0  # [s] the simulated clock the test publishes starts here (wall clock: ~1.7e9 s)
-
-
-def is_gone(pid: int) -> bool:
-    """No process and no process group of that id (a zombie still being reaped counts as gone)."""
-    try:
-        os.killpg(pid, 0)
-        return False
-    except ProcessLookupError:
-        pass
-    try:
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
-    except FileNotFoundError:
-        return True
 
 
 def wait_gone(pids, timeout: float = 3.0) -> bool:
