@@ -128,6 +128,7 @@ class HydraulicsDriverCore:
         self.latest: CylinderSetpoints | None = None
         self.pending = False
         self.last_command_time = -math.inf
+        self.watchdog_tripped_at = -math.inf
         self.tokens = TOKEN_BURST
         self.token_time = now
         # Cyclic output.
@@ -453,6 +454,7 @@ class HydraulicsDriverCore:
             self._event(WARN if message.startswith("watchdog") else OK, message)
             if was_active and message.startswith("watchdog"):
                 self.stats["watchdog_trips"] += 1
+                self.watchdog_tripped_at = now
         frames = self._control_frames_if_changed(now)
         if now >= self.next_heartbeat:
             frames += self._control_frames(now)

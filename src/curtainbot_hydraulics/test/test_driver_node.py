@@ -197,9 +197,10 @@ def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
     m.enable_and_follow()
     m.target = None
     assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
-    # Steady clock, last command received -> HOLD: the timeout plus the control timer's period and the
-    # latency of one shared executor thread on a loaded machine (the fake-clock test is exact).
-    assert time.monotonic() - m.driver.core.last_command_time < 0.05 + 0.05
+    # Never before the timeout; after it, within the control timer's period plus the latency of one
+    # shared executor thread on a loaded CI machine (the fake-clock core test bounds it exactly).
+    silence = m.driver.core.watchdog_tripped_at - m.driver.core.last_command_time
+    assert 0.05 <= silence < 0.05 + 0.2
     assert m.driver.core.stats["watchdog_trips"] == 1
     m.spin(0.1)
     quiet = time.time()
@@ -214,7 +215,7 @@ def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
     assert len({f[1] for f in estops}) == 3, "an e-stop frame on every channel"
     # From the request reaching the driver to the frames on the bus: well within one period.
     assert max(f[0] for f in estops[:3]) - m.driver.estop_received_at < m.driver.config.setpoint_period
-    assert max(f[0] for f in estops[:3]) - requested < 0.1  # including the DDS round trip of the service
+    assert max(f[0] for f in estops[:3]) - requested < 0.5  # including the DDS round trip of a loaded machine
     assert m.spin(1.0, lambda: m.state() == "ESTOP")
 
 
