@@ -74,7 +74,8 @@ def test_watchdog_holds_within_the_timeout(closed_loop) -> None:
     assert loop.t - stopped <= loop.core.config.effective_command_timeout + 2 * loop.dt
     assert loop.core.stats["watchdog_trips"] == 1
     silence = loop.core.watchdog_tripped_at - loop.core.last_command_time
-    assert loop.core.config.effective_command_timeout <= silence <= loop.core.config.effective_command_timeout + 2 * loop.dt
+    timeout = loop.core.config.effective_command_timeout
+    assert timeout <= silence <= timeout + 2 * loop.dt
     assert not _frames(loop, "PC_Setpoint", since=loop.t)
     assert loop.run(0.2, lambda: all(s == AxisState.HOLD for s in loop.sim.axis_states()))
     loop.run(0.1)
