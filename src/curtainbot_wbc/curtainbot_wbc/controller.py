@@ -5,9 +5,10 @@ f0 (the robot's weight over six feet) so that every variable is of order one for
 solver and its regularization. Joint torques follow from the actuated rows of the
 dynamics, tau = S (M vdot + h - Jc' f), so they are bounded in level 1 without being
 variables. Level 1 (physical consistency): the floating-base rows of the dynamics,
-stance feet not accelerating, normal-force bounds, friction pyramids, torque bounds from
-the cylinders' force limits through the state-dependent moment arms, and joint position
-and velocity (cylinder flow) limits as acceleration bounds. The task levels follow
+stance feet's ground contacts not accelerating (the spheres roll; the forces act there),
+normal-force bounds, friction pyramids, torque bounds from the cylinders' force limits
+through the state-dependent moment arms, and joint position and velocity (cylinder flow)
+limits as acceleration bounds. The task levels follow
 config/wbc.yaml. Matrices are preallocated per contact set and filled in place.
 A failed or non-finite solve never reaches the output: `step` holds the last good
 command and reports why.
@@ -235,7 +236,7 @@ class WholeBodyController:
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift = layout.contact_jacobian, layout.contact_drift
         for k, leg in enumerate(layout.stance):
-            jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.point_jacobian_and_drift(dyn.foot_frames[leg])
+            jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.contact_jacobian_and_drift(leg)
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         # Level 1: floating-base dynamics and fixed stance feet (equalities) ...
         eq, eq_target = layout.equalities, layout.equality_targets

@@ -57,6 +57,7 @@ class WholeBodyDynamics:
         self.q_index = np.array([self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names])
         self.v_index = np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in self.joint_names])
         self.foot_frames = tuple(self.model.getFrameId(leg.foot_frame) for leg in robot.legs)
+        self.foot_radii = tuple(leg.foot_radius for leg in robot.legs)
         self.base_frame = self.model.getFrameId("base_link")
         self.ee_frame = self.model.getFrameId("ee_link")
         ee = self.model.frames[self.ee_frame]
@@ -115,12 +116,23 @@ class WholeBodyDynamics:
         """Jdot v of a frame (classical acceleration at zero joint acceleration), 6-vector."""
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector
 
-    def point_jacobian_and_drift(self, frame: int) -> tuple[np.ndarray, np.ndarray]:
-        """Linear rows of a frame's Jacobian and its Jdot v (a point contact's)."""
-        return (
-            pin.getFrameJacobian(self.model, self.data, frame, LWA)[:3],
-            pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).linear,
-        )
+    def contact_jacobian_and_drift(self, leg: int) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobian (3 x nv) and drift of a stance foot's ground contact: the point of its sphere
+        one radius below the centre (flat ground). Holding that point still lets the sphere
+        roll as its tibia turns; holding the centre instead slides the foot by radius x angle.
+        The drift is the rolling contact's: d/dt (v_centre + w x d) with d = -r z fixed in
+        the world, a_centre + wdot x d."""
+        frame, radius = self.foot_frames[leg], self.foot_radii[leg]
+        full = pin.getFrameJacobian(self.model, self.data, frame, LWA)
+        jacobian = full[:3]
+        jacobian[0] -= radius * full[4]
+        jacobian[1] += radius * full[3]
+        acceleration = pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA)
+        drift = acceleration.linear
+        angular = acceleration.angular
+        drift[0] -= radius * angular[1]
+        drift[1] += radius * angular[0]
+        return jacobian, drift
 
     def frame_placement(self, frame: int) -> pin.SE3:
         return self.data.oMf[frame]

@@ -1,5 +1,5 @@
 """Closed loop without ROS: the WBC's torques drive Pinocchio's constrained dynamics (an
-independent KKT solve with the six feet as rigid point contacts); the end-effector
+independent KKT solve with the six feet's ground contacts as rigid point contacts); the end-effector
 converges on a target 5 cm away while the trunk bobs 2 cm up and down (a motion the arm's
 pitch joints compensate)."""
 
@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from wbc_references import contact_point_model
 
 from curtainbot_wbc.dynamics import RobotState
 
@@ -35,15 +36,11 @@ def _contact_dynamics(model, data, q, v, tau, feet) -> np.ndarray:
 def test_end_effector_converges_while_the_trunk_moves(make_controller, standing_state, rest_targets) -> None:
     controller = make_controller()
     dyn = controller.dynamics
-    model = pin.buildModelFromXML(
-        __import__("curtainbot_model.urdf_generator", fromlist=["build_urdf"]).build_urdf(controller.robot),
-        pin.JointModelFreeFlyer(),
-    )
-    data = model.createData()
     targets = rest_targets(controller, standing_state, 0.0)
     goal = targets.end_effector.position + np.array([0.05, 0.0, 0.03])
     start_trunk = targets.trunk.position.copy()
     q, v = (x.copy() for x in dyn.configuration(standing_state))
+    model, data, contacts = contact_point_model(dyn, q)  # the spheres' material contact points
     tau = np.zeros(model.nv)
     ee_errors, trunk_errors = [], []
     steps = 1500
@@ -61,7 +58,7 @@ def test_end_effector_converges_while_the_trunk_moves(make_controller, standing_
         assert not command.fallback_active, command.fallback_reason
         tau[:] = 0.0
         tau[dyn.v_index] = command.joint_torques
-        acceleration = _contact_dynamics(model, data, q, v, tau, dyn.foot_frames)
+        acceleration = _contact_dynamics(model, data, q, v, tau, contacts)
         v = v + acceleration * DT
         q = pin.integrate(model, q, v * DT)
         pin.framesForwardKinematics(model, data, q)

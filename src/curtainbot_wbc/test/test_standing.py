@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from wbc_references import contact_point_model
 
 TRIPOD_SWING = (1, 3, 5)  # leg2, leg4, leg6 swing; leg1, leg3, leg5 stand
 
@@ -20,15 +21,17 @@ def _check_physics(controller, state, command, payload: float) -> None:
     vdot = np.zeros(dyn.nv)
     vdot[:6] = command.base_acceleration
     vdot[dyn.v_index] = command.joint_accelerations
-    # Inverse dynamics with the solved contact forces: rnea - sum J' f = [0 (base); tau].
-    model = dyn.model
-    data = model.createData()
+    # Inverse dynamics with the solved contact forces applied where the spheres touch the
+    # ground: rnea - sum J' f = [0 (base); tau].
+    model, data, contacts = contact_point_model(dyn, q)
     generalized = pin.rnea(model, data, q, v, vdot)
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     for leg, force in command.contact_forces.items():
-        jacobian = pin.getFrameJacobian(model, data, dyn.foot_frames[leg], pin.LOCAL_WORLD_ALIGNED)[:3]
+        jacobian = pin.getFrameJacobian(model, data, contacts[leg], pin.LOCAL_WORLD_ALIGNED)[:3]
         generalized -= jacobian.T @ force
+        if not v.any():  # at rest the contact points' accelerations are J vdot: zero in stance
+            np.testing.assert_allclose(jacobian @ vdot, 0.0, atol=1e-9)
     scale = (controller.robot.total_mass() + payload) * controller.robot.gravity
     np.testing.assert_allclose(generalized[:6], 0.0, atol=1e-6 * scale)
     np.testing.assert_allclose(generalized[dyn.v_index], command.joint_torques, atol=1e-6 * scale)
