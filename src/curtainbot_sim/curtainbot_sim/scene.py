@@ -88,6 +88,7 @@ def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
         "rk4": mujoco.mjtIntegrator.mjINT_RK4,
     }[sim.physics.integrator]
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.noslip_iterations = sim.physics.noslip_iterations
     spec.body("base_link").add_freejoint(name="base_link")
     for joint in robot.joint_names:
         spec.joint(joint).damping = [sim.physics.joint_damping, 0.0, 0.0]  # linear term only

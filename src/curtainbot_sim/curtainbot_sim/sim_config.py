@@ -21,6 +21,7 @@ class PhysicsConfig:
     integrator: str = "implicitfast"
     ground_friction: float = 0.8
     contact_solref: tuple[float, float] = (0.01, 1.0)
+    noslip_iterations: int = 10
     joint_damping: float = 200.0
     joint_armature: float = 0.5
 
@@ -130,6 +131,8 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
     if config.timing.publish_period < config.physics.timestep:
         raise SimConfigError("timing.publish_period must be at least physics.timestep")
     timing = config.timing
+    if config.physics.noslip_iterations < 0:
+        raise SimConfigError("physics.noslip_iterations must not be negative")
     if min(timing.real_time_factor, timing.max_command_lag, timing.max_target_lag) < 0.0:
         raise SimConfigError("timing.real_time_factor, max_command_lag and max_target_lag must not be negative")
     return config

@@ -104,3 +104,28 @@ def test_release_at_the_mark_mounts_elsewhere_drops(make_machine, scenarios) -> 
     for _ in range(100):
         dropped.advance(0.002)
     assert dropped.panel_pose().position[2] < height - 0.02
+
+
+def _contact_points(machine) -> np.ndarray:
+    """Horizontal positions of the foot spheres' lowest points [m] (6 x 2)."""
+    radius = machine.robot.legs[0].foot_radius
+    return (machine.foot_positions() - [0.0, 0.0, radius])[:, :2]
+
+
+@pytest.mark.parametrize(("push", "slides"), [(0.3, False), (1.2, True)])
+def test_feet_hold_inside_the_friction_cone_and_slide_outside(robot, make_machine, push: float, slides: bool) -> None:
+    """Coulomb friction (mu 0.8): a sideways push of 0.3 x the weight on the trunk leaves the
+    feet where they are (no creep of a soft friction constraint); 1.2 x the weight drags the
+    whole robot."""
+    machine = make_machine()
+    for _ in range(100):  # settle on the ground, valves closed
+        machine.advance(0.002)
+    start = _contact_points(machine)
+    machine.data.xfrc_applied[machine.scene.base_body, 1] = push * robot.total_mass() * robot.gravity
+    for _ in range(500):  # 1 s
+        machine.advance(0.002)
+    travel = np.linalg.norm(_contact_points(machine) - start, axis=1)
+    if slides:
+        assert travel.min() > 0.05
+    else:
+        assert travel.max() < 5e-4
