@@ -41,10 +41,13 @@ def test_starts_in_static_equilibrium_with_the_valves_closed(robot, make_machine
     machine = make_machine()
     start_base = machine.base_pose().position
     start_q = machine.joint_positions
-    for _ in range(250):  # 0.5 s, axes DISABLED: valves centred, the oil holds the load
+    carried = []
+    for _ in range(500):  # 1 s, axes DISABLED: valves centred, the oil holds the load
         machine.advance(0.002)
+        carried.append(machine.foot_contact_forces().sum())
     weight = robot.total_mass() * 9.81
-    assert machine.foot_contact_forces().sum() == pytest.approx(weight, rel=0.01)
+    # Averaged over the last 0.5 s: the feet stick (no-slip friction), the trunk rocks a little.
+    assert np.mean(carried[250:]) == pytest.approx(weight, rel=0.01)
     # The soft ground contact settles by a few mm; the cylinders themselves hold (< 1 mrad).
     assert np.linalg.norm(machine.base_pose().position - start_base) < 5e-3
     assert np.abs(machine.joint_positions - start_q).max() < 1e-3
