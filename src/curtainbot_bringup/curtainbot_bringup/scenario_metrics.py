@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from curtainbot_bags.metrics import pose_errors
 from curtainbot_model.config import RobotConfig
 from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Scenario
@@ -56,6 +57,11 @@ def _angle_between(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
     """Rotation angle [rad] between orientations, row by row."""
     dot = np.abs(np.sum(qa * qb, axis=1))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+def _position_and_xyzw(topic) -> tuple[np.ndarray, np.ndarray]:
+    """A pose message's (N, 3) positions and (N, 4) quaternions (x, y, z, w)."""
+    return _xyz(topic, "pose.position"), np.stack([topic.field(f"pose.orientation.{a}") for a in "xyzw"], axis=-1)
 
 
 def _tilt(q: np.ndarray) -> np.ndarray:
@@ -110,11 +116,13 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
     ee = bag[GROUND_TRUTH_EE]
     ee_t = ee.stamp()
     index = _nearest(target_t, ee_t)
-    position_error = np.linalg.norm(_xyz(ee, "pose.position") - _xyz(target, "pose.position")[index], axis=1)
-    angle_error = _angle_between(_quaternions(ee, "pose.orientation"), _quaternions(target, "pose.orientation")[index])
+    # The ground truth against the target interpolated at its stamps (as the bag report does).
+    compared, position_error, angle_error = pose_errors(
+        ee_t, *_position_and_xyzw(ee), target_t, *_position_and_xyzw(target)
+    )
     metrics = []
     for phase in ("dock", "adjust"):
-        during = phases[index] == phase
+        during = compared & (phases[index] == phase)
         if not during.any():
             continue
         metrics += [
