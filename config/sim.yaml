@@ -7,7 +7,7 @@ physics:
   integrator: implicitfast     # joint damping and the stiff contacts integrated implicitly
   ground_friction: 0.8         # [-] steel foot pad on concrete (the WBC plans with mu 0.6)
   contact_solref: [0.01, 1.0]  # [s, -] contact time constant and damping ratio (stiff ground)
-  noslip_iterations: 10        # [-] MuJoCo's no-slip pass: static friction holds inside the cone (without it the soft friction constraint let stance feet creep 10-12 mm per stance in the 360 deg turn; with it 0.2 mm)
+  noslip_iterations: 0         # [-] MuJoCo's no-slip pass (0: off). Off, the soft friction constraint lets a stance foot creep under tangential load (10-12 mm per stance in the 360 deg turn, ~20 mm walking with the panel); 10 makes friction hard (turn: 0.1 mm), but then the stance legs' position servos fight through the ground while walking with the panel (stick-slip up to 57 mm, dock RMS 14 mm): see the issue notes
   joint_damping: 200.0         # [N m s/rad] seal and linkage friction of every hydraulic joint
   joint_armature: 0.5          # [kg m^2] rotor-like inertia of cylinder and oil column per joint
 

@@ -1,9 +1,8 @@
 """The simulated machine on the mock bus: the simulated motion controller hosted by a node.
 
-python-can's `virtual` bus connects buses of one process only, so the simulated machine
-and the driver run in one process, two nodes on one executor (`hydraulics_sim`). The node
-moves frames between the virtual buses and `SimulatedMotionController` on a timer at the
-controller's feedback rate.
+The simulated machine and the driver run in one process, two nodes on one executor
+(`hydraulics_sim`, see machine_host). The node moves frames between the virtual buses and
+`SimulatedMotionController` on a timer at the controller's feedback rate.
 """
 
 from __future__ import annotations
@@ -13,16 +12,15 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from curtainbot_hydraulics.bus_layout import build_layout
-from curtainbot_hydraulics.can_bus import CanBusSet, ReceivedFrame
+from curtainbot_hydraulics.can_bus import ReceivedFrame
 from curtainbot_hydraulics.can_database import default_database_path
 from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig
-from curtainbot_hydraulics.exceptions import BusError, HydraulicsError
+from curtainbot_hydraulics.exceptions import HydraulicsError
+from curtainbot_hydraulics.machine_host import MachineBuses, spin_with_driver
 from curtainbot_hydraulics.simulated_controller import ControllerTiming, SimulatedMotionController
 from curtainbot_model.config import RobotConfig, default_config_path, load_robot_config
 from curtainbot_model.cylinder_set import CylinderSet
@@ -64,19 +62,7 @@ class SimulatedMachineNode(Node):
         self.controller = SimulatedMotionController(
             robot, codec, layout, nominal_extension(robot), timing=self.timing, load_force=load_force
         )
-        self.buses = CanBusSet(
-            self.config.interface,
-            self.config.channels,
-            self.config.bitrate,
-            self.config.fd,
-            self.config.data_bitrate,
-            0.05,
-            1.0,
-            threaded=False,  # polled by the step timer: no receive threads next to the driver's
-        )
-        failures = self.buses.open(0.0)
-        if failures:
-            raise BusError(f"simulated machine cannot open its buses: {failures}")
+        self.buses = MachineBuses(self.config)
         self.period = 1.0 / self.timing.feedback_rate
         self.last_step = time.monotonic()
         self.backlog = 0.0  # [s] wall-clock time not simulated yet (less than one physics step)
@@ -95,14 +81,7 @@ class SimulatedMachineNode(Node):
         if dt <= 0.0:
             return
         self.backlog = max(self.backlog - dt, 0.0)
-        received = self.buses.drain()
-        self.controller.receive_frames([f[:3] for f in received if not f.is_error_frame])
-        sent = self.controller.advance(dt)
-        for channel, frame_id, data in sent:
-            try:
-                self.buses.send(channel, frame_id, data)
-            except BusError as error:
-                self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        received, sent = self.buses.step(self.controller, dt, self)
         if self.tap is not None:
             for frame in received:
                 self.tap(True, frame)
@@ -118,27 +97,11 @@ def main(args=None) -> None:
     """Console script `hydraulics_sim`: the driver and the simulated machine in one executor."""
     from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 
-    rclpy.init(args=args)
-    nodes = []
-    try:
-        machine = SimulatedMachineNode()
-        nodes.append(machine)
-        driver = HydraulicsDriverNode()
-        nodes.append(driver)
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except HydraulicsError as error:
-        print(f"hydraulics_sim: {error}")
-        raise SystemExit(1) from error
-    finally:
-        for node in reversed(nodes):
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    def add_nodes(nodes: list) -> None:
+        nodes.append(SimulatedMachineNode())
+        nodes.append(HydraulicsDriverNode())
+
+    spin_with_driver("hydraulics_sim", add_nodes, (HydraulicsError,), args)
 
 
 if __name__ == "__main__":

@@ -248,7 +248,7 @@ class SimulatedMachine:
         return "panel released away from any mount: it falls"
 
     # Stepping ------------------------------------------------------------------------------
-    def receive(self, frames: list[Frame]) -> None:
+    def receive_frames(self, frames: list[Frame]) -> None:
         self.controller.receive_frames(frames)
 
     def advance(self, dt: float) -> list[Frame]:

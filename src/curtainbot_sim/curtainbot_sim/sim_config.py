@@ -21,7 +21,7 @@ class PhysicsConfig:
     integrator: str = "implicitfast"
     ground_friction: float = 0.8
     contact_solref: tuple[float, float] = (0.01, 1.0)
-    noslip_iterations: int = 10
+    noslip_iterations: int = 0
     joint_damping: float = 200.0
     joint_armature: float = 0.5
 

@@ -24,17 +24,16 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from curtainbot_hydraulics.bus_layout import build_layout
-from curtainbot_hydraulics.can_bus import CanBusSet
 from curtainbot_hydraulics.can_database import default_database_path
 from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig
-from curtainbot_hydraulics.exceptions import BusError, HydraulicsError
+from curtainbot_hydraulics.exceptions import HydraulicsError
+from curtainbot_hydraulics.machine_host import MachineBuses, spin_with_driver
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
 from curtainbot_sim.exceptions import SimError
@@ -97,19 +96,7 @@ class SimulationNode(Node):
             mount=scenario.mount,
             feedback_rate=driver_config.feedback_rate,
         )
-        self.buses = CanBusSet(
-            driver_config.interface,
-            driver_config.channels,
-            driver_config.bitrate,
-            driver_config.fd,
-            driver_config.data_bitrate,
-            0.05,
-            1.0,
-            threaded=False,  # polled once per step: no receive threads next to the driver's
-        )
-        failures = self.buses.open(0.0)
-        if failures:
-            raise BusError(f"simulated machine cannot open its buses: {failures}")
+        self.buses = MachineBuses(driver_config)
         self.period = timing.publish_period
         self.truth_every = max(1, round(timing.ground_truth_period / self.period))
         self.steps = 0
@@ -171,13 +158,7 @@ class SimulationNode(Node):
     def step_callback(self) -> None:
         if not self._may_step():
             return
-        received = self.buses.drain()
-        self.machine.receive([f[:3] for f in received if not f.is_error_frame])
-        for channel, frame_id, data in self.machine.advance(self.period):
-            try:
-                self.buses.send(channel, frame_id, data)
-            except BusError as error:
-                self.get_logger().error(str(error), throttle_duration_sec=1.0)
+        self.buses.step(self.machine, self.period, self)
         if self.on_frames_sent is not None:
             self.on_frames_sent()
         self.steps += 1
@@ -256,26 +237,7 @@ def machine_nodes(context=None, **driver_arguments) -> tuple[Node, SimulationNod
 
 def main(args=None) -> None:
     """Console script `machine`: the simulated machine and the hydraulics driver in one executor."""
-    rclpy.init(args=args)
-    nodes = []
-    try:
-        nodes = list(machine_nodes())
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (HydraulicsError, SimError) as error:
-        print(f"machine: {error}")
-        raise SystemExit(1) from error
-    finally:
-        if nodes:
-            nodes[0].shutdown()
-        for node in reversed(nodes):
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    spin_with_driver("machine", lambda nodes: nodes.extend(machine_nodes()), (HydraulicsError, SimError), args)
 
 
 if __name__ == "__main__":

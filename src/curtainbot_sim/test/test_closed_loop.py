@@ -32,8 +32,8 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
     targets = None
     enabled = False
     ee_errors = []
-    for k in range(int(2.5 / PERIOD)):
-        machine.receive(to_machine)
+    for k in range(int(3.0 / PERIOD)):
+        machine.receive_frames(to_machine)
         to_machine.clear()
         driver.handle_frames(machine.advance(PERIOD), machine.time)
         if k % DRIVER_EVERY == 0:
@@ -78,7 +78,7 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
             ee_errors.append(np.linalg.norm(machine.ee_pose().position - ee_target))
     assert driver.machine.label == "ENABLED/ACTIVE"
     # Taking the 100 kg over from the rack dips the cup by a few mm (the hydraulic stiffness);
-    # the loop brings it back under a millimetre within a second.
+    # the loop brings it back under a millimetre within two seconds.
     assert machine.suction and max(ee_errors) < 0.01
     assert max(ee_errors[-int(0.5 / PERIOD) :]) < 1e-3
     assert machine.base_pose().position[2] > 0.8

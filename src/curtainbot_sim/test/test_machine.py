@@ -3,6 +3,8 @@ the robot starts in static equilibrium, the panel moves between its holders as d
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -116,11 +118,15 @@ def _contact_points(machine) -> np.ndarray:
 
 
 @pytest.mark.parametrize(("push", "slides"), [(0.3, False), (1.2, True)])
-def test_feet_hold_inside_the_friction_cone_and_slide_outside(robot, make_machine, push: float, slides: bool) -> None:
-    """Coulomb friction (mu 0.8): a sideways push of 0.3 x the weight on the trunk leaves the
-    feet where they are (no creep of a soft friction constraint); 1.2 x the weight drags the
-    whole robot."""
-    machine = make_machine()
+def test_hard_friction_holds_inside_the_cone_and_slides_outside(
+    robot, make_machine, sim_config, push: float, slides: bool
+) -> None:
+    """With the no-slip pass on (physics.noslip_iterations), Coulomb friction (mu 0.8): a
+    sideways push of 0.3 x the weight on the trunk leaves the feet where they are (the soft
+    friction constraint alone lets them creep 46 mm in this second); 1.2 x the weight drags
+    the whole robot."""
+    hard = dataclasses.replace(sim_config, physics=dataclasses.replace(sim_config.physics, noslip_iterations=10))
+    machine = make_machine(sim=hard)
     for _ in range(100):  # settle on the ground, valves closed
         machine.advance(0.002)
     start = _contact_points(machine)
