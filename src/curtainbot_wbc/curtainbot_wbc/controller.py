@@ -28,6 +28,7 @@ from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, TaskLevel
+from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
 from curtainbot_wbc.tasks import (
     FootTarget,
@@ -36,7 +37,6 @@ from curtainbot_wbc.tasks import (
     fill_foot_task,
     fill_frame_task,
     fill_posture_task,
-    fill_torque_task,
 )
 
 IDENTITY_3 = np.eye(3)
@@ -84,6 +84,8 @@ class _Layout:
         self.n = n = nv + 3 * nc
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
+        # Equality rows: stance feet (3 per foot), then the floating-base dynamics (6). In
+        # that order the Householder QR of level 1 skips the contact rows' zero force columns.
         self.equalities = np.zeros((6 + 3 * nc, n))
         self.equality_targets = np.zeros(6 + 3 * nc)
         # Inequality rows: friction (4 per foot), torques, joint accelerations, normal forces.
@@ -152,6 +154,7 @@ class WholeBodyController:
         self.posture_reference = middle if posture_reference is None else np.asarray(posture_reference, dtype=float)
         self.friction = config.friction_coefficient / math.sqrt(2.0)  # pyramid inscribed in the cone
         self.force_scale = robot.total_mass() * robot.gravity / len(robot.legs)  # f0 [N]
+        self._torque_scale = math.sqrt(config.tasks["torque"].weight)
         self.failed_solves = 0
         self._input_size = 13 + 2 * len(robot.joints) + 2 * 24 + 9 * len(robot.legs)
         self._layouts: dict[tuple[int, ...], _Layout] = {}
@@ -237,22 +240,17 @@ class WholeBodyController:
         for k, leg in enumerate(layout.stance):
             jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.point_jacobian_and_drift(dyn.foot_frames[leg])
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
-        # Level 1: floating-base dynamics and fixed stance feet (equalities) ...
-        eq, eq_target = layout.equalities, layout.equality_targets
-        eq[:6, :nv] = mass[:6]
-        eq[:6, nv:] = -f0 * jc[:, :6].T
-        eq_target[:6] = -nle[:6]
-        eq[6:, :nv] = jc
-        eq_target[6:] = -drift - cfg.contact_damping * (jc @ v)
-        # ... torque bounds and joint limits as acceleration bounds (inequalities).
-        rows = layout.inequalities
-        rows[layout.torque_rows, :nv] = mass[actuated]
-        rows[layout.torque_rows, nv:] = -f0 * jc[:, actuated].T
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
-        layout.lower[layout.torque_rows] = tau_low - nle[actuated]
-        layout.upper[layout.torque_rows] = tau_high - nle[actuated]
-        low, high = self._acceleration_bounds(joint_q, joint_v, speed)
-        layout.lower[layout.joint_rows], layout.upper[layout.joint_rows] = low, high
+        torque_matrix, torque_vector = layout.blocks["torque"]
+        fill_physical_rows(
+            mass, nle, jc, drift, v, actuated, f0, cfg.contact_damping, tau_low, tau_high,
+            layout.equalities, layout.equality_targets, layout.inequalities, layout.lower, layout.upper,
+            layout.torque_rows.start, torque_matrix, torque_vector, self._torque_scale,
+        )  # fmt: skip
+        fill_acceleration_bounds(
+            joint_q, joint_v, speed, self.joint_lower, self.joint_upper, cfg.limit_horizon,
+            layout.lower, layout.upper, layout.joint_rows.start,
+        )  # fmt: skip
 
         blocks, tasks = layout.blocks, cfg.tasks
         errors = [
@@ -280,11 +278,10 @@ class WholeBodyController:
         errors.append(
             fill_posture_task(blocks["posture"][1], self.posture_reference, joint_q, joint_v, tasks["posture"])
         )
-        fill_torque_task(*blocks["torque"], dyn, f0 * jc, tasks["torque"])
 
         x, levels = self.solver.solve(layout.constraints, layout.levels)
         vdot, forces = x[:nv], f0 * x[nv:]
-        torques = mass[actuated] @ vdot + nle[actuated] - jc[:, actuated].T @ forces
+        torques = actuated_torques(mass, nle, jc, actuated, vdot, forces)
         if not (np.isfinite(x).all() and np.isfinite(torques).all()):
             raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
         joint_vdot = vdot[actuated]
@@ -303,18 +300,6 @@ class WholeBodyController:
             support_margin=support_margin(dyn.center_of_mass(), feet),
             cycle_time=time.perf_counter() - started,
         )
-
-    def _acceleration_bounds(
-        self, joint_q: np.ndarray, joint_v: np.ndarray, speed: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Joint acceleration bounds that stop each joint inside its position limits within the
-        horizon and keep its speed inside the cylinders' flow limit `speed` [rad/s]."""
-        horizon = self.config.limit_horizon
-        stopping = joint_q + joint_v * horizon
-        gain = 2.0 / horizon**2
-        low = np.maximum(gain * (self.joint_lower - stopping), (-speed - joint_v) / horizon)
-        high = np.minimum(gain * (self.joint_upper - stopping), (speed - joint_v) / horizon)
-        return np.minimum(low, high), np.maximum(low, high)  # past a limit: the braking band stays feasible
 
     def _integrate(
         self, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray

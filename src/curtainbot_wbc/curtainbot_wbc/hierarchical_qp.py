@@ -1,24 +1,31 @@
 """Strict (lexicographic) priorities, solved level by level in shrinking null spaces.
 
 Level 1 is the hard physical constraint set: its equalities E x = e are eliminated once
-(x = x0 + Z z, Z an orthonormal null-space basis from a QR of E'), its inequalities stay
-as rows C x in [lo, hi]. Each task level k is a weighted least-squares problem over the
-level's rows, min |A_k x - b_k|^2 + eps |z|^2 (weights already in the rows), subject to the
-inequalities. Its optimal task value A_k x* is unique, so the next levels search only
-where it is held: x moves to x*, and Z shrinks to Z N with N the null space of A_k Z.
-That is exact: a lower level can never worsen a higher one, and an infeasible level
-keeps its residual (its slack) instead of failing. The QPs have only inequality rows,
-mostly inactive, which is what keeps the active-set backend fast. A failed solve drops
-that level and those below it.
+(x = x0 + Z z, Z an orthonormal null-space basis from a Householder QR of E'), its
+inequalities stay as rows C x in [lo, hi]. Each task level k is a weighted least-squares
+problem over the level's rows, min |A_k x - b_k|^2 + eps |z|^2 (weights already in the
+rows), subject to the inequalities. Its optimal task value A_k x* is unique, so the next
+levels search only where it is held: x moves to x*, and Z shrinks to Z N with N the null
+space of A_k Z. That is exact: a lower level can never worsen a higher one, and an
+infeasible level keeps its residual (its slack) instead of failing. The QPs have only
+inequality rows, mostly inactive, which is what keeps the active-set backend fast. A
+failed solve drops that level and those below it.
+
+The numeric steps are numba kernels (compiled once, cached on disk): at these sizes
+(48 variables, 78 rows) numpy's per-call overhead, not arithmetic, was most of the cycle.
+The backend is called from Python between kernel calls, only when a level's
+unconstrained optimum violates an inequality row (about 1 % of the cycles), so C Z is
+formed only then.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy.linalg.lapack import dgeqrf, dorgqr, dposv
 
 from curtainbot_wbc.exceptions import SolverError
 
@@ -56,28 +63,145 @@ class LevelResult:
     slack_norm: float = 0.0  # weighted residual norm of the level's rows at the final x
 
 
-def complete_qr(matrix_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(Q, R) of an n x m matrix (m <= n): Q the complete n x n orthogonal factor, R the
-    m x m triangle. LAPACK's unpivoted QR: ~15x faster than an SVD at this size here."""
-    qr, tau, _, _ = dgeqrf(matrix_t)
-    n, m = qr.shape
-    full = np.zeros((n, n), order="F")
-    full[:, :m] = qr
-    q, _, _ = dorgqr(full, tau, overwrite_a=1)
-    return q, qr[:m]
+@numba.njit(cache=True)
+def _dot(a: np.ndarray, i: int, b: np.ndarray, j: int, start: int, stop: int) -> float:
+    """Row i of a times row j of b over columns start..stop-1 (plain loop: the rows are
+    short, a BLAS call would cost more than the arithmetic)."""
+    total = 0.0
+    for t in range(start, stop):
+        total += a[i, t] * b[j, t]
+    return total
 
 
+@numba.njit(cache=True)
+def _reflect(v: np.ndarray, j: int, tau: float, w: np.ndarray, i: int, start: int, stop: int) -> None:
+    """Row i of w <- (I - tau u u') row i of w on columns start..stop-1, u = row j of v."""
+    scale = tau * _dot(v, j, w, i, start, stop)
+    for t in range(start, stop):
+        w[i, t] -= scale * v[j, t]
+
+
+@numba.njit(cache=True)
+def cholesky_solve(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
+    """matrix^-1 rhs for a symmetric positive definite matrix (lower triangle read), and
+    False instead when a pivot is not positive (LAPACK dposv's failure)."""
+    n = rhs.size
+    factor = np.zeros((n, n))
+    for j in range(n):
+        pivot = matrix[j, j] - _dot(factor, j, factor, j, 0, j)
+        if not pivot > 0.0:
+            return rhs.copy(), False
+        factor[j, j] = math.sqrt(pivot)
+        for i in range(j + 1, n):
+            factor[i, j] = (matrix[i, j] - _dot(factor, i, factor, j, 0, j)) / factor[j, j]
+    solution = rhs.copy()
+    for i in range(n):  # L y = rhs
+        total = solution[i]
+        for k in range(i):
+            total -= factor[i, k] * solution[k]
+        solution[i] = total / factor[i, i]
+    for i in range(n - 1, -1, -1):  # L' x = y
+        total = solution[i]
+        for k in range(i + 1, n):
+            total -= factor[k, i] * solution[k]
+        solution[i] = total / factor[i, i]
+    return solution, True
+
+
+@numba.njit(cache=True)
 def null_space(matrix: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (columns) of a subspace of the null space of `matrix` (k x d): the
-    exact null space when the rows are independent. With dependent rows it is the
-    complement of their QR span, a smaller subspace: lower levels then lose that freedom,
-    but a higher level can still never be worsened."""
+    """Orthonormal basis (columns) of the complement of the rows' span of `matrix` (k x d):
+    the trailing d - k columns of the complete Householder Q of matrix' (as LAPACK's
+    dgeqrf / dorgqr build it). The exact null space when the rows are independent; with
+    dependent rows a smaller subspace: lower levels then lose that freedom, but a higher
+    level can still never be worsened."""
     k, d = matrix.shape
     if k == 0:
         return np.eye(d)
     if k >= d:
         return np.zeros((d, 0))
-    return complete_qr(matrix.T)[0][:, k:]
+    reflectors = np.ascontiguousarray(matrix).copy()  # row j: column j of matrix' -> Householder vector j
+    # Where each reflector ends: row j's last nonzero column, or an earlier one's if later
+    # (it spreads that far). Rows ordered by extent (level 1: contact rows, whose force
+    # columns are zero, before the dynamics rows) make the loops shorter; any order is exact.
+    extent = np.zeros(k, dtype=np.int64)
+    reach = 0
+    for j in range(k):
+        for t in range(d - 1, reach - 1, -1):
+            if reflectors[j, t] != 0.0:
+                reach = t + 1
+                break
+        extent[j] = max(reach, j + 1)
+    tau = np.zeros(k)
+    for j in range(k):
+        stop = extent[j]
+        norm = math.sqrt(_dot(reflectors, j, reflectors, j, j, stop))
+        if norm == 0.0:
+            continue  # H = I
+        alpha = -norm if reflectors[j, j] >= 0.0 else norm
+        reflectors[j, j] -= alpha
+        tau[j] = 2.0 / _dot(reflectors, j, reflectors, j, j, stop)
+        for i in range(j + 1, k):
+            _reflect(reflectors, j, tau[j], reflectors, i, j, stop)
+    # Q [0; I] = H_0 ... H_(k-1) [0; I], built as rows (each a basis vector, contiguous).
+    basis_t = np.zeros((d - k, d))
+    for r in range(d - k):
+        basis_t[r, k + r] = 1.0
+    for j in range(k - 1, -1, -1):
+        if tau[j] != 0.0:
+            for r in range(d - k):
+                _reflect(reflectors, j, tau[j], basis_t, r, j, extent[j])
+    return basis_t.T.copy()
+
+
+@numba.njit(cache=True)
+def eliminate_equalities(equalities: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """x0 = E' (E E')^-1 e and Z, the null space of E; False when E E' is singular
+    (dependent contact or dynamics rows)."""
+    y, ok = cholesky_solve(equalities @ equalities.T, targets)
+    return equalities.T @ y, null_space(equalities), ok
+
+
+@numba.njit(cache=True)
+def unconstrained_step(
+    matrix: np.ndarray,
+    vector: np.ndarray,
+    basis: np.ndarray,
+    x: np.ndarray,
+    regularization: float,
+    inequalities: np.ndarray,
+    current: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """One level's reduced least squares (A Z, Hessian, gradient) and its unconstrained
+    optimum z, with the inequality rows C x it would move to; True when those stay inside
+    [lower, upper] (then z is the QP's optimum too)."""
+    projected = matrix @ basis
+    hessian = projected.T @ projected
+    for i in range(hessian.shape[0]):
+        hessian[i, i] += regularization
+    gradient = projected.T @ (matrix @ x - vector)
+    step, ok = cholesky_solve(hessian, -gradient)
+    moved = current + inequalities @ (basis @ step) if ok else current.copy()
+    if ok:
+        for i in range(moved.size):
+            if not (lower[i] <= moved[i] <= upper[i]):
+                ok = False
+                break
+    return projected, hessian, gradient, step, moved, ok
+
+
+@numba.njit(cache=True)
+def residual_norm(matrix: np.ndarray, vector: np.ndarray, x: np.ndarray) -> float:
+    """|A x - b|, a level's slack."""
+    total = 0.0
+    for r in range(vector.size):
+        residual = -vector[r]
+        for c in range(x.size):
+            residual += matrix[r, c] * x[c]
+        total += residual * residual
+    return math.sqrt(total)
 
 
 class HierarchicalQp:
@@ -86,28 +210,16 @@ class HierarchicalQp:
     def __init__(self, backend, regularization: float) -> None:
         self.backend = backend
         self.regularization = regularization
-        self._regularizers: dict[int, np.ndarray] = {}
-
-    def _regularizer(self, size: int) -> np.ndarray:
-        matrix = self._regularizers.get(size)
-        if matrix is None:
-            matrix = self._regularizers[size] = self.regularization * np.eye(size)
-        return matrix
 
     def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
         """x and one result per level. Raises SolverError when level 1 is singular or
         infeasible or when the first task level fails."""
         started = time.perf_counter()
-        equalities, targets = constraints.equalities, constraints.equality_targets
-        # Particular solution x0 = E' (E E')^-1 e (E has full row rank unless contacts are
-        # degenerate: then the Cholesky factorization fails), null space from a QR of E'.
-        _, y, info = dposv(equalities @ equalities.T, targets)
-        if info != 0:
+        x, basis, ok = eliminate_equalities(constraints.equalities, constraints.equality_targets)
+        if not ok:
             raise SolverError("level 1 is singular: dependent contact or dynamics rows", 1, "singular")
-        x = equalities.T @ y
-        basis = complete_qr(equalities.T)[0][:, equalities.shape[0] :]
-        rows = constraints.inequalities @ basis
-        current = constraints.inequalities @ x
+        inequalities = constraints.inequalities
+        current = inequalities @ x
         lower = constraints.lower - FEASIBILITY  # tolerance: x sits on its active bounds
         upper = constraints.upper + FEASIBILITY
         results: list[LevelResult] = []
@@ -117,14 +229,11 @@ class HierarchicalQp:
             if basis.shape[1] == 0:  # no freedom left: the level keeps its residual
                 results.append(LevelResult(level.priority, level.tasks, True, 0.0))
                 continue
-            projected = level.matrix @ basis
-            hessian = projected.T @ projected + self._regularizer(basis.shape[1])
-            gradient = projected.T @ (level.matrix @ x - level.vector)
-            # The unconstrained optimum (one Cholesky solve) is the QP's when it violates no
-            # inequality row: the common case. Otherwise the backend solves the QP.
-            _, step, info = dposv(hessian, -gradient)
-            moved = current + rows @ step if info == 0 else None
-            if moved is None or not ((moved >= lower).all() and (moved <= upper).all()):
+            projected, hessian, gradient, step, moved, feasible = unconstrained_step(
+                level.matrix, level.vector, basis, x, self.regularization, inequalities, current, lower, upper
+            )
+            if not feasible:  # an inequality is active: the backend solves the QP
+                rows = inequalities @ basis
                 # Rows the remaining freedom cannot move are left out (they hold already).
                 movable = np.einsum("ij,ij->i", rows, rows) > ROW_TOLERANCE
                 try:
@@ -145,13 +254,11 @@ class HierarchicalQp:
             x = x + basis @ step
             current = moved
             if index + 1 < len(levels):
-                shrink = null_space(projected)
-                basis = basis @ shrink
-                rows = rows @ shrink
+                basis = basis @ null_space(projected)
             results.append(
                 LevelResult(level.priority, level.tasks, True, time.perf_counter() - level_started + elapsed)
             )
             elapsed = 0.0
         for result, level in zip(results, levels):
-            result.slack_norm = float(np.linalg.norm(level.matrix @ x - level.vector))
+            result.slack_norm = residual_norm(level.matrix, level.vector, x)
         return x, results

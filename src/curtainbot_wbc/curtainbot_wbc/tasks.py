@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -53,6 +54,35 @@ class TaskError:
     angular: float  # [rad]
 
 
+@numba.njit(cache=True)
+def fill_motion_rows(
+    matrix: np.ndarray,
+    vector: np.ndarray,
+    jacobian: np.ndarray,
+    velocity: np.ndarray,
+    drift: np.ndarray,
+    linear_error: np.ndarray,
+    angular_error: np.ndarray,
+    linear_velocity: np.ndarray,
+    angular_velocity: np.ndarray,
+    linear_acceleration: np.ndarray,
+    angular_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    scale: float,
+) -> None:
+    """sqrt(w) (J vdot) = sqrt(w) (a_des + Kp e + Kd (v_des - J v) - Jdot v) into a block of
+    3 (linear only) or 6 rows (linear, angular); one kernel instead of a dozen numpy calls."""
+    for r in range(matrix.shape[0]):
+        axis = r % 3
+        error = linear_error[axis] if r < 3 else angular_error[axis]
+        desired = linear_velocity[axis] if r < 3 else angular_velocity[axis]
+        feedforward = linear_acceleration[axis] if r < 3 else angular_acceleration[axis]
+        for c in range(jacobian.shape[1]):
+            matrix[r, c] = scale * jacobian[r, c]
+        vector[r] = scale * (feedforward + kp[r] * error + kd[r] * (desired - velocity[r]) - drift[r])
+
+
 def fill_frame_task(
     matrix: np.ndarray,
     vector: np.ndarray,
@@ -64,18 +94,14 @@ def fill_frame_task(
 ) -> TaskError:
     """6-D pose task on one frame into a 6-row block."""
     placement = dynamics.frame_placement(frame)
-    error = np.concatenate((target.position - placement.translation, pin.log3(target.rotation @ placement.rotation.T)))
-    desired = np.concatenate((target.linear_velocity, target.angular_velocity))
-    feedforward = np.concatenate((target.linear_acceleration, target.angular_acceleration))
-    scale = math.sqrt(gains.weight)
-    matrix[:, : dynamics.nv] = scale * dynamics.frame_jacobian(frame)
-    vector[:] = scale * (
-        feedforward
-        + gains.kp * error
-        + gains.kd * (desired - dynamics.frame_velocity(frame))
-        - dynamics.frame_drift(frame)
-    )
-    return TaskError(name, math.hypot(*error[:3]), math.hypot(*error[3:]))
+    linear_error = target.position - placement.translation
+    angular_error = pin.log3(target.rotation @ placement.rotation.T)
+    fill_motion_rows(
+        matrix, vector, dynamics.frame_jacobian(frame), dynamics.frame_velocity(frame), dynamics.frame_drift(frame),
+        linear_error, angular_error, target.linear_velocity, target.angular_velocity,
+        target.linear_acceleration, target.angular_acceleration, gains.kp, gains.kd, math.sqrt(gains.weight),
+    )  # fmt: skip
+    return TaskError(name, math.hypot(*linear_error), math.hypot(*angular_error))
 
 
 def fill_foot_task(
@@ -88,15 +114,11 @@ def fill_foot_task(
 ) -> float:
     """3-D position task of one swing foot into a 3-row block; returns the error [m]."""
     error = target.position - dynamics.frame_placement(frame).translation
-    scale = math.sqrt(gains.weight)
-    matrix[:, : dynamics.nv] = scale * dynamics.frame_jacobian(frame)[:3]
-    velocity = dynamics.frame_velocity(frame)[:3]
-    vector[:] = scale * (
-        target.acceleration
-        + gains.kp * error
-        + gains.kd * (target.velocity - velocity)
-        - dynamics.frame_drift(frame)[:3]
-    )
+    fill_motion_rows(
+        matrix, vector, dynamics.frame_jacobian(frame), dynamics.frame_velocity(frame), dynamics.frame_drift(frame),
+        error, error, target.velocity, target.velocity, target.acceleration, target.acceleration,
+        gains.kp, gains.kd, math.sqrt(gains.weight),
+    )  # fmt: skip
     return math.hypot(*error)
 
 
@@ -108,18 +130,3 @@ def fill_posture_task(
     error = reference - joint_q
     vector[:] = math.sqrt(gains.weight) * (gains.kp[0] * error - gains.kd[0] * joint_v)
     return TaskError("posture", float(np.linalg.norm(error)), 0.0)
-
-
-def fill_torque_task(
-    matrix: np.ndarray,
-    vector: np.ndarray,
-    dynamics: WholeBodyDynamics,
-    scaled_contact_jacobian: np.ndarray,
-    gains: TaskGains,
-) -> None:
-    """Joint torques tau = S (M vdot + h - Jc' f) towards zero (Jc scaled by f0: x holds f / f0)."""
-    scale = math.sqrt(gains.weight)
-    actuated = dynamics.v_index
-    matrix[:, : dynamics.nv] = scale * dynamics.mass_matrix[actuated]
-    matrix[:, dynamics.nv :] = -scale * scaled_contact_jacobian[:, actuated].T
-    vector[:] = -scale * dynamics.nonlinear_effects[actuated]
