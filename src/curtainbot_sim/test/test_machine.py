@@ -41,10 +41,13 @@ def test_starts_in_static_equilibrium_with_the_valves_closed(robot, make_machine
     machine = make_machine()
     start_base = machine.base_pose().position
     start_q = machine.joint_positions
-    for _ in range(250):  # 0.5 s, axes DISABLED: valves centred, the oil holds the load
+    carried = []
+    for _ in range(500):  # 1 s, axes DISABLED: valves centred, the oil holds the load
         machine.advance(0.002)
+        carried.append(machine.foot_contact_forces().sum())
     weight = robot.total_mass() * 9.81
-    assert machine.foot_contact_forces().sum() == pytest.approx(weight, rel=0.01)
+    # Averaged over the last 0.5 s: the feet stick (no-slip friction), the trunk rocks a little.
+    assert np.mean(carried[250:]) == pytest.approx(weight, rel=0.01)
     # The soft ground contact settles by a few mm; the cylinders themselves hold (< 1 mrad).
     assert np.linalg.norm(machine.base_pose().position - start_base) < 5e-3
     assert np.abs(machine.joint_positions - start_q).max() < 1e-3
@@ -104,3 +107,28 @@ def test_release_at_the_mark_mounts_elsewhere_drops(make_machine, scenarios) -> 
     for _ in range(100):
         dropped.advance(0.002)
     assert dropped.panel_pose().position[2] < height - 0.02
+
+
+def _contact_points(machine) -> np.ndarray:
+    """Horizontal positions of the foot spheres' lowest points [m] (6 x 2)."""
+    radius = machine.robot.legs[0].foot_radius
+    return (machine.foot_positions() - [0.0, 0.0, radius])[:, :2]
+
+
+@pytest.mark.parametrize(("push", "slides"), [(0.3, False), (1.2, True)])
+def test_feet_hold_inside_the_friction_cone_and_slide_outside(robot, make_machine, push: float, slides: bool) -> None:
+    """Coulomb friction (mu 0.8): a sideways push of 0.3 x the weight on the trunk leaves the
+    feet where they are (no creep of a soft friction constraint); 1.2 x the weight drags the
+    whole robot."""
+    machine = make_machine()
+    for _ in range(100):  # settle on the ground, valves closed
+        machine.advance(0.002)
+    start = _contact_points(machine)
+    machine.data.xfrc_applied[machine.scene.base_body, 1] = push * robot.total_mass() * robot.gravity
+    for _ in range(500):  # 1 s
+        machine.advance(0.002)
+    travel = np.linalg.norm(_contact_points(machine) - start, axis=1)
+    if slides:
+        assert travel.min() > 0.05
+    else:
+        assert travel.max() < 5e-4
