@@ -56,6 +56,17 @@ if [[ ! -f "$WS/install/setup.bash" || "$(cat "$WS/install/.source-hash" 2>/dev/
      --event-handlers console_cohesion- summary+ status- >"$WS/log/colcon-build.out" 2>&1) || {
     cat "$WS/log/colcon-build.out" >&2; log "colcon build failed"; exit 1; }
   tail -n 3 "$WS/log/colcon-build.out" >&2
+  # The WBC's numba kernels compile into install/'s __pycache__ (~10 s, cleared with the
+  # package above); one controller constructed here does it, so no test or node pays it.
+  log "numba cache of the WBC kernels"
+  (set +u; source "$WS/install/local_setup.bash"; python - <<'PY'
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
+from curtainbot_wbc.controller import WholeBodyController
+
+WholeBodyController(load_robot_config(default_config_path()), load_wbc_config(default_wbc_config_path()))
+PY
+  ) || log "numba cache warm-up failed: the first controller of each process compiles"
   echo "$src_hash" > "$WS/install/.source-hash"
 fi
 

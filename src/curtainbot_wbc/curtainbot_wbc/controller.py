@@ -16,6 +16,7 @@ command and reports why.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
@@ -162,6 +164,29 @@ class WholeBodyController:
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
         self._desired_v: np.ndarray | None = None
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One cycle standing on the nominal footholds, discarded: it compiles or loads from
+        numba's cache every kernel (~0.5 s cached, ~10 s compiling) now instead of in the
+        first control cycle. The controller's state stays as constructed (no last good
+        command, no desired state; the six-feet layout it builds is reused as it is)."""
+        standing = standing_leg_configuration(self.robot)
+        joints = [
+            standing.get(name, reference) for name, reference in zip(self.robot.joint_names, self.posture_reference)
+        ]
+        state = RobotState.at_rest(standing_base_height(self.robot), joints)
+        dyn = self.dynamics
+        dyn.update(*dyn.configuration(state))
+        feet = [
+            FootTarget(True, dyn.frame_placement(f).translation.copy(), np.zeros(3), np.zeros(3))
+            for f in dyn.foot_frames
+        ]
+        trunk, ee = (FrameTarget.at_rest(dyn.frame_placement(f)) for f in (dyn.base_frame, dyn.ee_frame))
+        # A configuration this pose does not suit: what is left compiles in the first cycle.
+        with contextlib.suppress(SolverError):
+            self.compute(state, WbcTargets(trunk, ee, feet))
+        self._desired_q = self._desired_v = None
 
     # Inputs ---------------------------------------------------------------------------
     def validate(self, state: RobotState, targets: WbcTargets) -> None:

@@ -57,3 +57,21 @@ def test_infeasible_physics_is_a_failed_solve_and_holds(make_controller, standin
     assert controller.failed_solves == 1
     assert _finite(command)
     np.testing.assert_array_equal(command.joint_positions, standing_state.joint_positions)  # measured posture held
+
+
+def test_construction_leaves_no_command_behind(make_controller, standing_state, rest_targets) -> None:
+    """The warm-up cycle in the constructor is not a command: nothing to hold yet, and the
+    first cycle integrates from the measured joint state, as if it had not run."""
+    controller = make_controller()
+    state = dataclasses.replace(
+        standing_state,
+        joint_positions=standing_state.joint_positions + 0.01,
+        joint_velocities=np.full(24, 0.02),
+    )
+    np.testing.assert_array_equal(controller.hold(state, "no command yet").joint_positions, state.joint_positions)
+    command = controller.step(state, rest_targets(controller, state, 0.0))
+    assert not command.fallback_active
+    dt, q, v, a = controller.config.period, state.joint_positions, state.joint_velocities, command.joint_accelerations
+    expected = np.clip(q + v * dt + 0.5 * dt * dt * a, controller.joint_lower, controller.joint_upper)
+    np.testing.assert_allclose(command.joint_positions, expected, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(command.joint_velocities, v + a * dt, rtol=0.0, atol=1e-12)
