@@ -8,11 +8,54 @@ be read from any of them (KL, the primary, is used).
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_geometry import CylinderGeometry
 from curtainbot_model.exceptions import ModelError
+
+
+@numba.njit(cache=True)
+def _lengths_and_arms(
+    q: np.ndarray, joint_index: np.ndarray, psi0: np.ndarray, ab: np.ndarray, squares: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each cylinder's triangle at its joint's angle: L = sqrt(a^2 + b^2 + e^2 - 2 a b cos psi)
+    and dL/dq = a b sin(psi) / L, psi = psi0 + q_joint."""
+    lengths, arms = np.empty(joint_index.size), np.empty(joint_index.size)
+    for c in range(joint_index.size):
+        psi = psi0[c] + q[joint_index[c]]
+        lengths[c] = math.sqrt(squares[c] - 2.0 * ab[c] * math.cos(psi))
+        arms[c] = ab[c] * math.sin(psi) / lengths[c]
+    return lengths, arms
+
+
+@numba.njit(cache=True)
+def _joint_limits(
+    q: np.ndarray,
+    joint_index: np.ndarray,
+    psi0: np.ndarray,
+    ab: np.ndarray,
+    squares: np.ndarray,
+    max_push: np.ndarray,
+    max_pull: np.ndarray,
+    max_velocity: np.ndarray,
+    joints: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per joint: the sums of its cylinders' torque bounds (push and pull force times the
+    moment arm) and the least of their flow-limited speeds. A kernel: the WBC calls it every
+    cycle, where a dozen numpy calls on 30 values cost 25 us."""
+    _, arms = _lengths_and_arms(q, joint_index, psi0, ab, squares)
+    lower, upper, speeds = np.zeros(joints), np.zeros(joints), np.full(joints, np.inf)
+    for c in range(arms.size):
+        j = joint_index[c]
+        at_push, at_pull = arms[c] * max_push[c], -arms[c] * max_pull[c]
+        lower[j] += min(at_push, at_pull)
+        upper[j] += max(at_push, at_pull)
+        speeds[j] = min(speeds[j], max_velocity[c] / abs(arms[c]))
+    return lower, upper, speeds
 
 
 class CylinderSet:
@@ -36,35 +79,29 @@ class CylinderSet:
         self.max_push_force = np.array([s.max_push_force for s in config.cylinders])
         self.max_pull_force = np.array([s.max_pull_force for s in config.cylinders])
         self.max_velocity = np.array([s.max_velocity for s in config.cylinders])
-        # The triangles of all 30, as arrays: the hot maps below are single numpy passes.
-        self._a = np.array([g.parent_radius for g in self.geometries])
-        self._b = np.array([g.child_radius for g in self.geometries])
-        self._squares = self._a**2 + self._b**2 + np.array([g.axial_offset for g in self.geometries]) ** 2
+        # The triangles of all 30, as arrays for the kernels above.
+        a = np.array([g.parent_radius for g in self.geometries])
+        b = np.array([g.child_radius for g in self.geometries])
+        self._ab = a * b
+        self._squares = a**2 + b**2 + np.array([g.axial_offset for g in self.geometries]) ** 2
         self._psi0 = np.array([g.psi0 for g in self.geometries])
         primary = self.primary_cylinder  # the inverse map, per joint, from its primary cylinder
         self._primary_squares = self._squares[primary]
-        self._primary_two_ab = 2.0 * self._a[primary] * self._b[primary]
+        self._primary_two_ab = 2.0 * self._ab[primary]
         self._primary_psi0 = self._psi0[primary]
         self._primary_sign = np.array([self.geometries[c].branch_sign for c in primary])
         self._primary_middle = np.array([self.geometries[c].range_middle for c in primary])
         self._joint_count = len(self.joint_names)
-        # Each joint's cylinders as a padded (joints x 3) index table (repeats fill the pad).
-        table = [
-            [c for c in range(len(config.cylinders)) if self.joint_index[c] == j] for j in range(self._joint_count)
-        ]
-        width = max(len(row) for row in table)
-        self._cylinders_of_joint = np.array([row + [row[0]] * (width - len(row)) for row in table])
 
-    def _joint_angles_per_cylinder(self, q: np.ndarray) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
+    def _joint_vector(self, q: np.ndarray) -> np.ndarray:
+        q = np.ascontiguousarray(q, dtype=float)  # the kernels' one compiled signature
         if q.shape != (len(self.joint_names),):
             raise ModelError(f"expected {len(self.joint_names)} joint values, got shape {q.shape}")
-        return q[self.joint_index]
+        return q
 
     def lengths(self, q: np.ndarray) -> np.ndarray:
         """Pin-to-pin lengths [m] of the 30 cylinders at joint positions q [rad]."""
-        psi = self._psi0 + self._joint_angles_per_cylinder(q)
-        return np.sqrt(self._squares - 2.0 * self._a * self._b * np.cos(psi))
+        return self.lengths_and_moment_arms(q)[0]
 
     def moment_arms(self, q: np.ndarray) -> np.ndarray:
         """dL_c/dq_j(c) [m/rad] of the 30 cylinders (the nonzeros of the cylinder Jacobian)."""
@@ -72,10 +109,7 @@ class CylinderSet:
 
     def lengths_and_moment_arms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`lengths` and `moment_arms` in one pass."""
-        psi = self._psi0 + self._joint_angles_per_cylinder(q)
-        ab = self._a * self._b
-        lengths = np.sqrt(self._squares - 2.0 * ab * np.cos(psi))
-        return lengths, ab * np.sin(psi) / lengths
+        return _lengths_and_arms(self._joint_vector(q), self.joint_index, self._psi0, self._ab, self._squares)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Dense cylinder Jacobian dL/dq (30 x 24) [m/rad], for checks and small problems."""
@@ -109,12 +143,10 @@ class CylinderSet:
     def joint_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`torque_limits` and `velocity_limits` at once (one moment-arm evaluation): the
         controller's per-cycle call."""
-        arms = self.moment_arms(q)
-        at_push, at_pull = arms * self.max_push_force, -arms * self.max_pull_force
-        lower = np.bincount(self.joint_index, np.minimum(at_push, at_pull), self._joint_count)
-        upper = np.bincount(self.joint_index, np.maximum(at_push, at_pull), self._joint_count)
-        speeds = (self.max_velocity / np.abs(arms))[self._cylinders_of_joint].min(axis=1)
-        return lower, upper, speeds
+        return _joint_limits(
+            self._joint_vector(q), self.joint_index, self._psi0, self._ab, self._squares,
+            self.max_push_force, self.max_pull_force, self.max_velocity, self._joint_count,
+        )  # fmt: skip
 
     def torque_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State-dependent joint torque bounds [N m] from the cylinder force limits.
@@ -122,13 +154,9 @@ class CylinderSet:
         A joint's bounds are the sum of its cylinders' bounds: any torque between them
         can be distributed over the cylinders without exceeding a force limit.
         """
-        arms = self.moment_arms(q)
-        at_push, at_pull = arms * self.max_push_force, -arms * self.max_pull_force
-        lower = np.bincount(self.joint_index, np.minimum(at_push, at_pull), self._joint_count)
-        upper = np.bincount(self.joint_index, np.maximum(at_push, at_pull), self._joint_count)
+        lower, upper, _ = self.joint_limits(q)
         return lower, upper
 
     def velocity_limits(self, q: np.ndarray) -> np.ndarray:
         """Largest joint speed [rad/s] each joint's cylinders allow at q (flow limit)."""
-        speeds = self.max_velocity / np.abs(self.moment_arms(q))
-        return speeds[self._cylinders_of_joint].min(axis=1)
+        return self.joint_limits(q)[2]

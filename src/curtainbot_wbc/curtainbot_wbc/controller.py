@@ -42,7 +42,22 @@ from curtainbot_wbc.tasks import (
     fill_posture_task,
 )
 
-IDENTITY_3 = np.eye(3)
+
+def _orthonormality_error(rotation: np.ndarray) -> float:
+    """max |R R' - I| (inf when R is not 3 x 3), on floats: numpy's matrix product and
+    reductions cost 8 us per 3 x 3 matrix, this 2 us."""
+    try:
+        (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, dtype=float).tolist()
+    except (TypeError, ValueError):
+        return math.inf
+    return max(
+        abs(a * a + b * b + c * c - 1.0),
+        abs(d * d + e * e + f * f - 1.0),
+        abs(g * g + h * h + i * i - 1.0),
+        abs(a * d + b * e + c * f),
+        abs(a * g + b * h + c * i),
+        abs(d * g + e * h + f * i),
+    )
 
 
 @dataclass
@@ -231,11 +246,11 @@ class WholeBodyController:
             )
         if not np.isfinite(flat).all():
             raise InvalidInputError("state or targets: non-finite values")
-        quaternion = state.base_orientation
-        if abs(math.sqrt(float(quaternion @ quaternion)) - 1.0) > 1e-3:
+        x, y, z, w = np.asarray(state.base_orientation, dtype=float).tolist()
+        if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) > 1e-3:
             raise InvalidInputError("state.base_orientation: not a unit quaternion")
         for name, rotation in (("trunk", trunk.rotation), ("end_effector", ee.rotation)):
-            if np.abs(rotation @ rotation.T - IDENTITY_3).max() > 1e-6:
+            if _orthonormality_error(rotation) > 1e-6:
                 raise InvalidInputError(f"targets.{name}: rotation is not orthonormal")
         if sum(f.in_contact for f in feet) < 3:
             raise InvalidInputError("targets.feet: fewer than three stance feet")
@@ -264,7 +279,7 @@ class WholeBodyController:
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift = layout.contact_jacobian, layout.contact_drift
         for k, leg in enumerate(layout.stance):
-            jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.contact_jacobian_and_drift(leg)
+            dyn.contact_jacobian_and_drift(leg, jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3])
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
         torque_matrix, torque_vector = layout.blocks["torque"]

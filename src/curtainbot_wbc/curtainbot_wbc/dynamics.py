@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -17,6 +18,23 @@ from curtainbot_model.config import RobotConfig
 from curtainbot_model.urdf_generator import build_urdf
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@numba.njit(cache=True)
+def rolling_contact(
+    frame_jacobian: np.ndarray, acceleration: np.ndarray, radius: float, jacobian: np.ndarray, drift: np.ndarray
+) -> None:
+    """Jacobian and drift of the point at d = -r z (world) from its sphere centre's 6-row
+    Jacobian and classical acceleration (linear, angular): the rows of v + w x d and
+    a + wdot x d, written into `jacobian` (3 x nv) and `drift`. A kernel: as numpy row
+    operations the six feet cost some 50 us a cycle."""
+    for c in range(frame_jacobian.shape[1]):
+        jacobian[0, c] = frame_jacobian[0, c] - radius * frame_jacobian[4, c]
+        jacobian[1, c] = frame_jacobian[1, c] + radius * frame_jacobian[3, c]
+        jacobian[2, c] = frame_jacobian[2, c]
+    drift[0] = acceleration[0] - radius * acceleration[4]
+    drift[1] = acceleration[1] + radius * acceleration[3]
+    drift[2] = acceleration[2]
 
 
 @dataclass
@@ -116,22 +134,24 @@ class WholeBodyDynamics:
         """Jdot v of a frame (classical acceleration at zero joint acceleration), 6-vector."""
         return pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector
 
-    def contact_jacobian_and_drift(self, leg: int) -> tuple[np.ndarray, np.ndarray]:
+    def contact_jacobian_and_drift(
+        self, leg: int, jacobian: np.ndarray | None = None, drift: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Jacobian (3 x nv) and drift of a stance foot's ground contact: the point of its sphere
         one radius below the centre (flat ground). Holding that point still lets the sphere
         roll as its tibia turns; holding the centre instead slides the foot by radius x angle.
         The drift is the rolling contact's: d/dt (v_centre + w x d) with d = -r z fixed in
-        the world, a_centre + wdot x d."""
-        frame, radius = self.foot_frames[leg], self.foot_radii[leg]
-        full = pin.getFrameJacobian(self.model, self.data, frame, LWA)
-        jacobian = full[:3]
-        jacobian[0] -= radius * full[4]
-        jacobian[1] += radius * full[3]
-        acceleration = pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA)
-        drift = acceleration.linear
-        angular = acceleration.angular
-        drift[0] -= radius * angular[1]
-        drift[1] += radius * angular[0]
+        the world, a_centre + wdot x d. Written into `jacobian` and `drift` when given."""
+        frame = self.foot_frames[leg]
+        if jacobian is None or drift is None:
+            jacobian, drift = np.empty((3, self.nv)), np.empty(3)
+        rolling_contact(
+            pin.getFrameJacobian(self.model, self.data, frame, LWA),
+            pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector,
+            self.foot_radii[leg],
+            jacobian,
+            drift,
+        )
         return jacobian, drift
 
     def frame_placement(self, frame: int) -> pin.SE3:

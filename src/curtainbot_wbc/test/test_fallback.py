@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pinocchio as pin
 
 from curtainbot_wbc.dynamics import RobotState
 
@@ -75,3 +76,24 @@ def test_construction_leaves_no_command_behind(make_controller, standing_state, 
     expected = np.clip(q + v * dt + 0.5 * dt * dt * a, controller.joint_lower, controller.joint_upper)
     np.testing.assert_allclose(command.joint_positions, expected, rtol=0.0, atol=1e-12)
     np.testing.assert_allclose(command.joint_velocities, v + a * dt, rtol=0.0, atol=1e-12)
+
+
+def test_orientations_are_checked(make_controller, standing_state, rest_targets) -> None:
+    """A non-unit quaternion and non-orthonormal rotations (scaled, sheared) are rejected
+    by name; a proper rotation and a unit quaternion off the axes pass."""
+    controller = make_controller()
+    tilted = dataclasses.replace(standing_state, base_orientation=np.array([0.0, 0.0, 0.0, 1.002]))
+    assert "not a unit quaternion" in controller.step(tilted, rest_targets(controller, standing_state)).fallback_reason
+    turned = dataclasses.replace(standing_state, base_orientation=np.array([0.0, 0.0, np.sin(0.05), np.cos(0.05)]))
+    assert "quaternion" not in controller.step(turned, rest_targets(controller, turned)).fallback_reason
+    shear = np.zeros((3, 3))
+    shear[0, 2] = 1e-5
+    for name, change in (("trunk", lambda r: r * (1.0 + 2e-6)), ("end_effector", lambda r: r + shear)):
+        targets = rest_targets(controller, standing_state)
+        target = getattr(targets, name)
+        rotation = pin.rpy.rpyToMatrix(0.1, -0.2, 0.3)
+        target.rotation = rotation
+        assert "orthonormal" not in controller.step(standing_state, targets).fallback_reason
+        target.rotation = change(rotation)
+        reason = controller.step(standing_state, targets).fallback_reason
+        assert reason == f"targets.{name}: rotation is not orthonormal"
