@@ -21,6 +21,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from curtainbot_model.config import RobotConfig
@@ -41,6 +42,28 @@ from curtainbot_wbc.tasks import (
     fill_frame_task,
     fill_posture_task,
 )
+
+
+@numba.njit(cache=True)
+def integrate_desired(
+    desired_q: np.ndarray,
+    desired_v: np.ndarray,
+    joint_q: np.ndarray,
+    joint_v: np.ndarray,
+    joint_vdot: np.ndarray,
+    dt: float,
+    leak: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> None:
+    """One period of the desired joint state, in place: from the last desired state leaked
+    towards the measured one, v += vdot dt and q += v dt + vdot dt^2 / 2 inside [lower,
+    upper] (a kernel: as numpy expressions this was 20 us a cycle)."""
+    for i in range(desired_q.size):
+        base_v = (1.0 - leak) * desired_v[i] + leak * joint_v[i]
+        base_q = (1.0 - leak) * desired_q[i] + leak * joint_q[i]
+        desired_v[i] = base_v + joint_vdot[i] * dt
+        desired_q[i] = min(max(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot[i], lower[i]), upper[i])
 
 
 def _orthonormality_error(rotation: np.ndarray) -> float:
@@ -347,13 +370,12 @@ class WholeBodyController:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Desired joint state for the hydraulic position loops: integrated from the last
         desired state, leaking towards the measured one so that it cannot drift away."""
-        dt, leak = self.config.period, self.config.integration_leak
         if self._desired_q is None or self._desired_v is None:
             self._desired_q, self._desired_v = joint_q.copy(), joint_v.copy()
-        base_v = (1.0 - leak) * self._desired_v + leak * joint_v
-        base_q = (1.0 - leak) * self._desired_q + leak * joint_q
-        self._desired_v = base_v + joint_vdot * dt
-        self._desired_q = np.clip(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot, self.joint_lower, self.joint_upper)
+        integrate_desired(
+            self._desired_q, self._desired_v, joint_q, joint_v, joint_vdot,
+            self.config.period, self.config.integration_leak, self.joint_lower, self.joint_upper,
+        )  # fmt: skip
         return self._desired_q.copy(), self._desired_v.copy()
 
     def seed_desired_state(self, joint_positions: np.ndarray, joint_velocities: np.ndarray) -> None:

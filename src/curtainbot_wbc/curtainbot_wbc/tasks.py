@@ -101,7 +101,7 @@ def fill_frame_task(
         linear_error, angular_error, target.linear_velocity, target.angular_velocity,
         target.linear_acceleration, target.angular_acceleration, gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
-    return TaskError(name, math.hypot(*linear_error), math.hypot(*angular_error))
+    return TaskError(name, math.hypot(*linear_error.tolist()), math.hypot(*angular_error.tolist()))  # floats: faster
 
 
 def fill_foot_task(
@@ -119,7 +119,7 @@ def fill_foot_task(
         error, error, target.velocity, target.velocity, target.acceleration, target.acceleration,
         gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
-    return math.hypot(*error)
+    return math.hypot(*error.tolist())
 
 
 def fill_posture_task(
@@ -128,5 +128,5 @@ def fill_posture_task(
     """Joint accelerations towards the reference posture (PD per joint). The rows' matrix
     is a constant selection, written once by the layout."""
     error = reference - joint_q
-    vector[:] = math.sqrt(gains.weight) * (gains.kp[0] * error - gains.kd[0] * joint_v)
-    return TaskError("posture", float(np.linalg.norm(error)), 0.0)
+    vector[:] = math.sqrt(gains.weight) * (float(gains.kp[0]) * error - float(gains.kd[0]) * joint_v)
+    return TaskError("posture", math.sqrt(error @ error), 0.0)  # np.linalg.norm's value, without its overhead
