@@ -56,3 +56,19 @@ def test_margin_sign_matches_containment(points, x: float, y: float) -> None:
 
 def _cross(a: np.ndarray, b: np.ndarray) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(3, 12), repeats=st.integers(0, 3))
+def test_hull_vertices_are_qhulls(seed: int, count: int, repeats: int) -> None:
+    """Random points (some repeated) against scipy's Qhull: the same vertices, counter-clockwise."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-2.0, 2.0, (count, 2))
+    points = np.vstack((points, points[rng.integers(0, count, repeats)]))
+    hull = convex_hull(points)
+    reference = ConvexHull(points)
+    assert sorted(hull) == sorted(map(tuple, points[reference.vertices].tolist()))
+    area = 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(hull, hull[1:] + hull[:1]))
+    assert area == pytest.approx(reference.volume, rel=1e-12)

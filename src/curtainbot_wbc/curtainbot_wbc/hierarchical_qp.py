@@ -163,6 +163,15 @@ def eliminate_equalities(equalities: np.ndarray, targets: np.ndarray) -> tuple[n
 
 
 @numba.njit(cache=True)
+def advance(
+    x: np.ndarray, basis: np.ndarray, step: np.ndarray, projected: np.ndarray, shrink: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """x at a level's optimum (x + Z z) and, when levels follow (`shrink`), the freedom
+    that holds it: Z N, N the null space of the level's reduced rows A Z."""
+    return x + basis @ step, basis @ null_space(projected) if shrink else basis
+
+
+@numba.njit(cache=True)
 def unconstrained_step(
     matrix: np.ndarray,
     vector: np.ndarray,
@@ -173,10 +182,12 @@ def unconstrained_step(
     current: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    shrink: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray, np.ndarray]:
     """One level's reduced least squares (A Z, Hessian, gradient) and its unconstrained
     optimum z, with the inequality rows C x it would move to; True when those stay inside
-    [lower, upper] (then z is the QP's optimum too)."""
+    [lower, upper]: then z is the QP's optimum too, and the level is done here (x and Z
+    advanced; unchanged otherwise), one kernel call for the common case."""
     projected = matrix @ basis
     hessian = projected.T @ projected
     for i in range(hessian.shape[0]):
@@ -189,7 +200,10 @@ def unconstrained_step(
             if not (lower[i] <= moved[i] <= upper[i]):
                 ok = False
                 break
-    return projected, hessian, gradient, step, moved, ok
+    if not ok:
+        return projected, hessian, gradient, step, moved, False, x, basis
+    x_next, basis_next = advance(x, basis, step, projected, shrink)
+    return projected, hessian, gradient, step, moved, True, x_next, basis_next
 
 
 @numba.njit(cache=True)
@@ -229,8 +243,9 @@ class HierarchicalQp:
             if basis.shape[1] == 0:  # no freedom left: the level keeps its residual
                 results.append(LevelResult(level.priority, level.tasks, True, 0.0))
                 continue
-            projected, hessian, gradient, step, moved, feasible = unconstrained_step(
-                level.matrix, level.vector, basis, x, self.regularization, inequalities, current, lower, upper
+            shrink = index + 1 < len(levels)
+            projected, hessian, gradient, step, moved, feasible, x_next, basis_next = unconstrained_step(
+                level.matrix, level.vector, basis, x, self.regularization, inequalities, current, lower, upper, shrink
             )
             if not feasible:  # an inequality is active: the backend solves the QP
                 rows = inequalities @ basis
@@ -251,10 +266,8 @@ class HierarchicalQp:
                         raise
                     break
                 moved = current + rows @ step
-            x = x + basis @ step
-            current = moved
-            if index + 1 < len(levels):
-                basis = basis @ null_space(projected)
+                x_next, basis_next = advance(x, basis, step, projected, shrink)
+            x, basis, current = x_next, basis_next, moved
             results.append(
                 LevelResult(level.priority, level.tasks, True, time.perf_counter() - level_started + elapsed)
             )
