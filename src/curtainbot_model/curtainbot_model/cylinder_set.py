@@ -92,6 +92,10 @@ class CylinderSet:
         self._primary_sign = np.array([self.geometries[c].branch_sign for c in primary])
         self._primary_middle = np.array([self.geometries[c].range_middle for c in primary])
         self._joint_count = len(self.joint_names)
+        # Compile or load the kernels here (~0.6 s a process), not in a caller's first cycle.
+        middle = np.array([0.5 * (j.lower + j.upper) for j in config.joints])
+        self.joint_limits(middle)
+        self.lengths_and_moment_arms(middle)
 
     def _joint_vector(self, q: np.ndarray) -> np.ndarray:
         q = np.ascontiguousarray(q, dtype=float)  # the kernels' one compiled signature
