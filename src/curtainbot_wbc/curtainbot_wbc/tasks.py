@@ -122,11 +122,31 @@ def fill_foot_task(
     return math.hypot(*error.tolist())
 
 
+@numba.njit(cache=True)
+def _posture_rows(
+    vector: np.ndarray,
+    reference: np.ndarray,
+    joint_q: np.ndarray,
+    joint_v: np.ndarray,
+    kp: float,
+    kd: float,
+    scale: float,
+) -> float:
+    """sqrt(w) (Kp (q_ref - q) - Kd qdot) into `vector`; returns |q_ref - q|."""
+    total = 0.0
+    for i in range(vector.size):
+        error = reference[i] - joint_q[i]
+        vector[i] = scale * (kp * error - kd * joint_v[i])
+        total += error * error
+    return math.sqrt(total)
+
+
 def fill_posture_task(
     vector: np.ndarray, reference: np.ndarray, joint_q: np.ndarray, joint_v: np.ndarray, gains: TaskGains
 ) -> TaskError:
     """Joint accelerations towards the reference posture (PD per joint). The rows' matrix
     is a constant selection, written once by the layout."""
-    error = reference - joint_q
-    vector[:] = math.sqrt(gains.weight) * (float(gains.kp[0]) * error - float(gains.kd[0]) * joint_v)
-    return TaskError("posture", math.sqrt(error @ error), 0.0)  # np.linalg.norm's value, without its overhead
+    norm = _posture_rows(
+        vector, reference, joint_q, joint_v, float(gains.kp[0]), float(gains.kd[0]), math.sqrt(gains.weight)
+    )
+    return TaskError("posture", norm, 0.0)

@@ -10,9 +10,10 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from curtainbot_wbc.config import TaskGains
 from curtainbot_wbc.hierarchical_qp import cholesky_solve, eliminate_equalities, null_space, residual_norm
 from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
-from curtainbot_wbc.tasks import fill_motion_rows
+from curtainbot_wbc.tasks import fill_motion_rows, fill_posture_task
 
 SETTINGS = settings(max_examples=60, deadline=None)
 
@@ -272,3 +273,14 @@ def test_fill_motion_rows_against_numpy(rows: int) -> None:
     np.testing.assert_allclose(matrix[:, :NV], np.sqrt(weight) * jacobian, rtol=1e-15)
     np.testing.assert_allclose(vector, np.sqrt(weight) * expected, rtol=1e-13)
     assert (matrix[:, NV:] == 5.0).all()
+
+
+def test_fill_posture_task_against_numpy() -> None:
+    """sqrt(w) (Kp (q_ref - q) - Kd qdot), and the error's norm."""
+    rng = np.random.default_rng(5)
+    reference, joint_q, joint_v = rng.normal(size=(3, 24))
+    gains = TaskGains(weight=0.04, kp=np.full(24, 9.0), kd=np.full(24, 6.0))
+    vector = np.zeros(24)
+    error = fill_posture_task(vector, reference, joint_q, joint_v, gains)
+    np.testing.assert_allclose(vector, 0.2 * (9.0 * (reference - joint_q) - 6.0 * joint_v), rtol=1e-14)
+    assert error.linear == pytest.approx(np.linalg.norm(reference - joint_q), rel=1e-14)
