@@ -224,6 +224,9 @@ class HierarchicalQp:
     def __init__(self, backend, regularization: float) -> None:
         self.backend = backend
         self.regularization = regularization
+        # The QP path's kernel, loaded now: its first call would load it from numba's cache
+        # (~15 ms) in the first cycle that needs the backend.
+        advance(np.zeros(2), np.eye(2), np.zeros(2), np.zeros((1, 2)), True)
 
     def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
         """x and one result per level. Raises SolverError when level 1 is singular or
