@@ -48,16 +48,31 @@ if [[ ! -f "$WS/install/setup.bash" || "$(cat "$WS/install/.source-hash" 2>/dev/
   mkdir -p "$WS/log"
   # setup.py install never deletes: drop the installed Python packages so that a module
   # removed from src/ cannot linger in install/ (ament_python packages rebuild in seconds).
+  # Their numba caches (*.nbi, *.nbc) are kept aside and put back: the install keeps the
+  # sources' mtimes and numba recompiles only kernels whose source file changed.
+  kept="$WS/build/.numba-cache"
   for package in "$WS"/src/*/setup.py; do
     name="$(basename "$(dirname "$package")")"
+    for cache in "$WS/install/$name/lib/python3"*"/site-packages/$name/__pycache__"/*.nb[ic]; do
+      if [[ -f "$cache" ]]; then mkdir -p "$kept/$name" && mv "$cache" "$kept/$name/"; fi
+    done
     rm -rf "$WS/install/$name/lib/python3"*"/site-packages/$name" "$WS/build/$name"
   done
   (cd "$WS" && colcon --log-base log build --metas colcon.meta \
      --event-handlers console_cohesion- summary+ status- >"$WS/log/colcon-build.out" 2>&1) || {
     cat "$WS/log/colcon-build.out" >&2; log "colcon build failed"; exit 1; }
   tail -n 3 "$WS/log/colcon-build.out" >&2
-  # The WBC's numba kernels compile into install/'s __pycache__ (~10 s, cleared with the
-  # package above); one controller constructed here does it, so no test or node pays it.
+  for saved in "$kept"/*; do
+    [[ -d "$saved" ]] || continue
+    name="$(basename "$saved")"
+    for module in "$WS/install/$name/lib/python3"*"/site-packages/$name"; do
+      if [[ -d "$module" ]]; then mkdir -p "$module/__pycache__" && mv "$saved"/*.nb[ic] "$module/__pycache__/"; fi
+    done
+    rm -rf "$saved"
+  done
+  # The numba kernels (WBC, cylinder set, support polygon) compile into install/'s
+  # __pycache__ (~18 s from scratch); one controller constructed here does it, so no test
+  # or node pays it.
   log "numba cache of the WBC kernels"
   (set +u; source "$WS/install/local_setup.bash"; python - <<'PY'
 from curtainbot_model.config import default_config_path, load_robot_config
