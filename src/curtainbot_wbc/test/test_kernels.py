@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from curtainbot_wbc.config import TaskGains
+from curtainbot_wbc.controller import integrate_desired
 from curtainbot_wbc.hierarchical_qp import cholesky_solve, eliminate_equalities, null_space, residual_norm
 from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.tasks import fill_motion_rows, fill_posture_task
@@ -284,3 +285,20 @@ def test_fill_posture_task_against_numpy() -> None:
     error = fill_posture_task(vector, reference, joint_q, joint_v, gains)
     np.testing.assert_allclose(vector, 0.2 * (9.0 * (reference - joint_q) - 6.0 * joint_v), rtol=1e-14)
     assert error.linear == pytest.approx(np.linalg.norm(reference - joint_q), rel=1e-14)
+
+
+def test_integrate_desired_against_numpy() -> None:
+    """Leak towards the measured state, then v += a dt, q += v dt + a dt^2 / 2 clipped to
+    the joint limits, in place."""
+    rng = np.random.default_rng(6)
+    desired_q, desired_v, joint_q, joint_v, joint_vdot = rng.normal(size=(5, 24))
+    lower, upper = np.full(24, -0.5), np.full(24, 0.5)
+    dt, leak = 0.002, 0.1
+    base_v = (1.0 - leak) * desired_v + leak * joint_v
+    base_q = (1.0 - leak) * desired_q + leak * joint_q
+    expected_q = np.clip(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot, lower, upper)
+    expected_v = base_v + joint_vdot * dt
+    integrate_desired(desired_q, desired_v, joint_q, joint_v, joint_vdot, dt, leak, lower, upper)
+    np.testing.assert_allclose(desired_q, expected_q, rtol=1e-15)
+    np.testing.assert_allclose(desired_v, expected_v, rtol=1e-15)
+    assert ((desired_q == lower) | (desired_q == upper)).any()  # some clipped
