@@ -16,19 +16,23 @@ command and reports why.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, TaskLevel
+from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
 from curtainbot_wbc.tasks import (
     FootTarget,
@@ -37,10 +41,46 @@ from curtainbot_wbc.tasks import (
     fill_foot_task,
     fill_frame_task,
     fill_posture_task,
-    fill_torque_task,
 )
 
-IDENTITY_3 = np.eye(3)
+
+@numba.njit(cache=True)
+def integrate_desired(
+    desired_q: np.ndarray,
+    desired_v: np.ndarray,
+    joint_q: np.ndarray,
+    joint_v: np.ndarray,
+    joint_vdot: np.ndarray,
+    dt: float,
+    leak: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> None:
+    """One period of the desired joint state, in place: from the last desired state leaked
+    towards the measured one, v += vdot dt and q += v dt + vdot dt^2 / 2 inside [lower,
+    upper] (a kernel: as numpy expressions this was 20 us a cycle)."""
+    for i in range(desired_q.size):
+        base_v = (1.0 - leak) * desired_v[i] + leak * joint_v[i]
+        base_q = (1.0 - leak) * desired_q[i] + leak * joint_q[i]
+        desired_v[i] = base_v + joint_vdot[i] * dt
+        desired_q[i] = min(max(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot[i], lower[i]), upper[i])
+
+
+def _orthonormality_error(rotation: np.ndarray) -> float:
+    """max |R R' - I| (inf when R is not 3 x 3), on floats: numpy's matrix product and
+    reductions cost 8 us per 3 x 3 matrix, this 2 us."""
+    try:
+        (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, dtype=float).tolist()
+    except (TypeError, ValueError):
+        return math.inf
+    return max(
+        abs(a * a + b * b + c * c - 1.0),
+        abs(d * d + e * e + f * f - 1.0),
+        abs(g * g + h * h + i * i - 1.0),
+        abs(a * d + b * e + c * f),
+        abs(a * g + b * h + c * i),
+        abs(d * g + e * h + f * i),
+    )
 
 
 @dataclass
@@ -85,6 +125,8 @@ class _Layout:
         self.n = n = nv + 3 * nc
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
+        # Equality rows: stance feet (3 per foot), then the floating-base dynamics (6). In
+        # that order the Householder QR of level 1 skips the contact rows' zero force columns.
         self.equalities = np.zeros((6 + 3 * nc, n))
         self.equality_targets = np.zeros(6 + 3 * nc)
         # Inequality rows: friction (4 per foot), torques, joint accelerations, normal forces.
@@ -153,12 +195,36 @@ class WholeBodyController:
         self.posture_reference = middle if posture_reference is None else np.asarray(posture_reference, dtype=float)
         self.friction = config.friction_coefficient / math.sqrt(2.0)  # pyramid inscribed in the cone
         self.force_scale = robot.total_mass() * robot.gravity / len(robot.legs)  # f0 [N]
+        self._torque_scale = math.sqrt(config.tasks["torque"].weight)
         self.failed_solves = 0
         self._input_size = 13 + 2 * len(robot.joints) + 2 * 24 + 9 * len(robot.legs)
         self._layouts: dict[tuple[int, ...], _Layout] = {}
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
         self._desired_v: np.ndarray | None = None
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One cycle standing on the nominal footholds, discarded: it compiles or loads from
+        numba's cache every kernel (~0.5 s cached, ~10 s compiling) now instead of in the
+        first control cycle. The controller's state stays as constructed (no last good
+        command, no desired state; the six-feet layout it builds is reused as it is)."""
+        standing = standing_leg_configuration(self.robot)
+        joints = [
+            standing.get(name, reference) for name, reference in zip(self.robot.joint_names, self.posture_reference)
+        ]
+        state = RobotState.at_rest(standing_base_height(self.robot), joints)
+        dyn = self.dynamics
+        dyn.update(*dyn.configuration(state))
+        feet = [
+            FootTarget(True, dyn.frame_placement(f).translation.copy(), np.zeros(3), np.zeros(3))
+            for f in dyn.foot_frames
+        ]
+        trunk, ee = (FrameTarget.at_rest(dyn.frame_placement(f)) for f in (dyn.base_frame, dyn.ee_frame))
+        # A configuration this pose does not suit: what is left compiles in the first cycle.
+        with contextlib.suppress(SolverError):
+            self.compute(state, WbcTargets(trunk, ee, feet))
+        self._desired_q = self._desired_v = None
 
     # Inputs ---------------------------------------------------------------------------
     def validate(self, state: RobotState, targets: WbcTargets) -> None:
@@ -203,11 +269,11 @@ class WholeBodyController:
             )
         if not np.isfinite(flat).all():
             raise InvalidInputError("state or targets: non-finite values")
-        quaternion = state.base_orientation
-        if abs(math.sqrt(float(quaternion @ quaternion)) - 1.0) > 1e-3:
+        x, y, z, w = np.asarray(state.base_orientation, dtype=float).tolist()
+        if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) > 1e-3:
             raise InvalidInputError("state.base_orientation: not a unit quaternion")
         for name, rotation in (("trunk", trunk.rotation), ("end_effector", ee.rotation)):
-            if np.abs(rotation @ rotation.T - IDENTITY_3).max() > 1e-6:
+            if _orthonormality_error(rotation) > 1e-6:
                 raise InvalidInputError(f"targets.{name}: rotation is not orthonormal")
         if sum(f.in_contact for f in feet) < 3:
             raise InvalidInputError("targets.feet: fewer than three stance feet")
@@ -236,24 +302,19 @@ class WholeBodyController:
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift = layout.contact_jacobian, layout.contact_drift
         for k, leg in enumerate(layout.stance):
-            jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3] = dyn.contact_jacobian_and_drift(leg)
+            dyn.contact_jacobian_and_drift(leg, jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3])
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
-        # Level 1: floating-base dynamics and fixed stance feet (equalities) ...
-        eq, eq_target = layout.equalities, layout.equality_targets
-        eq[:6, :nv] = mass[:6]
-        eq[:6, nv:] = -f0 * jc[:, :6].T
-        eq_target[:6] = -nle[:6]
-        eq[6:, :nv] = jc
-        eq_target[6:] = -drift - cfg.contact_damping * (jc @ v)
-        # ... torque bounds and joint limits as acceleration bounds (inequalities).
-        rows = layout.inequalities
-        rows[layout.torque_rows, :nv] = mass[actuated]
-        rows[layout.torque_rows, nv:] = -f0 * jc[:, actuated].T
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
-        layout.lower[layout.torque_rows] = tau_low - nle[actuated]
-        layout.upper[layout.torque_rows] = tau_high - nle[actuated]
-        low, high = self._acceleration_bounds(joint_q, joint_v, speed)
-        layout.lower[layout.joint_rows], layout.upper[layout.joint_rows] = low, high
+        torque_matrix, torque_vector = layout.blocks["torque"]
+        fill_physical_rows(
+            mass, nle, jc, drift, v, actuated, f0, cfg.contact_damping, tau_low, tau_high,
+            layout.equalities, layout.equality_targets, layout.inequalities, layout.lower, layout.upper,
+            layout.torque_rows.start, torque_matrix, torque_vector, self._torque_scale,
+        )  # fmt: skip
+        fill_acceleration_bounds(
+            joint_q, joint_v, speed, self.joint_lower, self.joint_upper, cfg.limit_horizon,
+            layout.lower, layout.upper, layout.joint_rows.start,
+        )  # fmt: skip
 
         blocks, tasks = layout.blocks, cfg.tasks
         errors = [
@@ -281,11 +342,10 @@ class WholeBodyController:
         errors.append(
             fill_posture_task(blocks["posture"][1], self.posture_reference, joint_q, joint_v, tasks["posture"])
         )
-        fill_torque_task(*blocks["torque"], dyn, f0 * jc, tasks["torque"])
 
         x, levels = self.solver.solve(layout.constraints, layout.levels)
         vdot, forces = x[:nv], f0 * x[nv:]
-        torques = mass[actuated] @ vdot + nle[actuated] - jc[:, actuated].T @ forces
+        torques = actuated_torques(mass, nle, jc, actuated, vdot, forces)
         if not (np.isfinite(x).all() and np.isfinite(torques).all()):
             raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
         joint_vdot = vdot[actuated]
@@ -305,30 +365,17 @@ class WholeBodyController:
             cycle_time=time.perf_counter() - started,
         )
 
-    def _acceleration_bounds(
-        self, joint_q: np.ndarray, joint_v: np.ndarray, speed: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Joint acceleration bounds that stop each joint inside its position limits within the
-        horizon and keep its speed inside the cylinders' flow limit `speed` [rad/s]."""
-        horizon = self.config.limit_horizon
-        stopping = joint_q + joint_v * horizon
-        gain = 2.0 / horizon**2
-        low = np.maximum(gain * (self.joint_lower - stopping), (-speed - joint_v) / horizon)
-        high = np.minimum(gain * (self.joint_upper - stopping), (speed - joint_v) / horizon)
-        return np.minimum(low, high), np.maximum(low, high)  # past a limit: the braking band stays feasible
-
     def _integrate(
         self, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Desired joint state for the hydraulic position loops: integrated from the last
         desired state, leaking towards the measured one so that it cannot drift away."""
-        dt, leak = self.config.period, self.config.integration_leak
         if self._desired_q is None or self._desired_v is None:
             self._desired_q, self._desired_v = joint_q.copy(), joint_v.copy()
-        base_v = (1.0 - leak) * self._desired_v + leak * joint_v
-        base_q = (1.0 - leak) * self._desired_q + leak * joint_q
-        self._desired_v = base_v + joint_vdot * dt
-        self._desired_q = np.clip(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot, self.joint_lower, self.joint_upper)
+        integrate_desired(
+            self._desired_q, self._desired_v, joint_q, joint_v, joint_vdot,
+            self.config.period, self.config.integration_leak, self.joint_lower, self.joint_upper,
+        )  # fmt: skip
         return self._desired_q.copy(), self._desired_v.copy()
 
     def seed_desired_state(self, joint_positions: np.ndarray, joint_velocities: np.ndarray) -> None:
