@@ -28,9 +28,10 @@ import numba
 import numpy as np
 
 from curtainbot_wbc.exceptions import SolverError
+from curtainbot_wbc.qp_backends import PRIMAL_TOLERANCE
 
 ROW_TOLERANCE = 1e-20  # squared norm below which a reduced inequality row cannot move
-FEASIBILITY = 1e-7  # slack on the inequality bounds: the backend solves to PRIMAL_TOLERANCE
+FEASIBILITY = PRIMAL_TOLERANCE  # slack on the inequality bounds: a level starts where the last one left x
 
 
 @dataclass

@@ -12,7 +12,12 @@ import numpy as np
 from curtainbot_wbc.exceptions import SolverError
 
 INFINITY = 1e30  # "no bound" (daqp's convention)
-PRIMAL_TOLERANCE = 1e-9  # largest constraint violation a backend may return
+# Largest constraint violation a backend may return, in the rows' units (N m, rad/s^2, f / f0
+# with f0 ~ 2 kN): 1e-5 is physically nothing, and daqp needs it. At 1e-9 it reported a
+# third of the saturated cycles' levels 3 and 4 infeasible although z = 0 was feasible
+# (bench trajectories replayed: 135 -> 4 failed levels of 767 on six feet, 198 -> 30 of
+# 1016 in the tripod).
+PRIMAL_TOLERANCE = 1e-5
 
 
 class DaqpBackend:

@@ -10,7 +10,7 @@ import pytest
 import qpsolvers
 
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, PhysicalConstraints, TaskLevel
-from curtainbot_wbc.qp_backends import INFINITY, make_backend
+from curtainbot_wbc.qp_backends import INFINITY, PRIMAL_TOLERANCE, make_backend
 
 TRIPOD_SWING = (1, 3, 5)  # leg2, leg4, leg6 swing; leg1, leg3, leg5 stand
 
@@ -117,7 +117,9 @@ def test_unreachable_end_effector_target_saturates_gracefully(make_controller, s
     assert command.levels[0].slack_norm > 10.0
     low, high = controller.cylinders.torque_limits(standing_state.joint_positions)
     assert np.all(np.isfinite(command.joint_torques))
-    assert np.all(command.joint_torques >= low - 1e-6) and np.all(command.joint_torques <= high + 1e-6)
+    # Held to the solver's tolerance (PRIMAL_TOLERANCE on each row, plus as much slack on the bounds).
+    tolerance = 2.0 * PRIMAL_TOLERANCE + 1e-9
+    assert np.all(command.joint_torques >= low - tolerance) and np.all(command.joint_torques <= high + tolerance)
 
 
 def test_other_backends_agree(make_controller, standing_state, rest_targets) -> None:
