@@ -52,11 +52,8 @@ def test_contact_jacobian_is_the_material_contact_points(dynamics, seed: int, le
     reference = pin.getFrameJacobian(model, data, contacts[leg], LWA)[:3]
     np.testing.assert_allclose(jacobian, reference, atol=1e-12)
     # The frame sits one radius straight below the centre.
-    below = dynamics.frame_placement(dynamics.foot_frames[leg]).translation - [
-        0.0,
-        0.0,
-        dynamics.robot.legs[leg].foot_radius,
-    ]
+    radius = dynamics.robot.legs[leg].foot_radius
+    below = dynamics.frame_placement(dynamics.foot_frames[leg]).translation - [0.0, 0.0, radius]
     np.testing.assert_allclose(data.oMf[contacts[leg]].translation, below, atol=1e-12)
 
 
