@@ -31,7 +31,7 @@ from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
-from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, TaskLevel
+from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, StackedLevels, TaskLevel
 from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
 from curtainbot_wbc.tasks import (
@@ -161,20 +161,21 @@ class _Layout:
             "torque": joints,
             "contact_forces": 3 * nc,
         }
-        self.levels: list[TaskLevel] = []
-        self.blocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        levels: list[TaskLevel] = []
         for priority, names in enumerate(cfg.levels, start=2):
             present = tuple(name for name in names if sizes[name] > 0)
-            if not present:
-                continue
-            rows = sum(sizes[name] for name in present)
-            level = TaskLevel(priority, present, np.zeros((rows, n)), np.zeros(rows))
+            if present:
+                rows = sum(sizes[name] for name in present)
+                levels.append(TaskLevel(priority, present, np.zeros((rows, n)), np.zeros(rows)))
+        self.stacked = StackedLevels.of(levels)
+        self.levels = self.stacked.levels
+        self.blocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for level in self.levels:
             start = 0
-            for name in present:
+            for name in level.tasks:
                 stop = start + sizes[name]
                 self.blocks[name] = (level.matrix[start:stop], level.vector[start:stop])
                 start = stop
-            self.levels.append(level)
         posture_matrix, _ = self.blocks["posture"]
         posture_matrix[np.arange(joints), dyn.v_index] = math.sqrt(cfg.tasks["posture"].weight)
         # Contact forces towards zero; x holds f / f0, so the weight [1/N^2] scales by f0^2.
@@ -343,7 +344,7 @@ class WholeBodyController:
             fill_posture_task(blocks["posture"][1], self.posture_reference, joint_q, joint_v, tasks["posture"])
         )
 
-        x, levels = self.solver.solve(layout.constraints, layout.levels)
+        x, levels = self.solver.solve(layout.constraints, layout.stacked)
         vdot, forces = x[:nv], f0 * x[nv:]
         torques = actuated_torques(mass, nle, jc, actuated, vdot, forces)
         if not (np.isfinite(x).all() and np.isfinite(torques).all()):

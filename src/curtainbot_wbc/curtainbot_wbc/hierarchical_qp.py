@@ -13,15 +13,16 @@ failed solve drops that level and those below it.
 
 The numeric steps are numba kernels (compiled once, cached on disk): at these sizes
 (48 variables, 78 rows) numpy's per-call overhead, not arithmetic, was most of the cycle.
-The backend is called from Python between kernel calls, only when a level's
-unconstrained optimum violates an inequality row (about 1 % of the cycles), so C Z is
-formed only then.
+The levels' rows are stacked in one matrix, and one kernel call runs the cascade until a
+level's unconstrained optimum violates an inequality row (about 1 % of the cycles): only
+then is the backend called from Python, C Z formed, and the cascade resumed below it.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numba
@@ -53,6 +54,34 @@ class TaskLevel:
     tasks: tuple[str, ...]
     matrix: np.ndarray
     vector: np.ndarray
+
+
+@dataclass
+class StackedLevels:
+    """The task levels' rows in one matrix and vector (level k: rows offsets[k] ..
+    offsets[k + 1] - 1), for one kernel call over the cascade. `of` rebinds each level's
+    matrix and vector to views of the stack, so rows filled in place fill the stack."""
+
+    levels: list[TaskLevel]
+    matrix: np.ndarray
+    vector: np.ndarray
+    offsets: np.ndarray
+
+    @classmethod
+    def of(cls, levels: list[TaskLevel]) -> StackedLevels:
+        sizes = [level.vector.size for level in levels]
+        offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
+        matrix = np.concatenate([level.matrix for level in levels]) if levels else np.zeros((0, 0))
+        vector = np.concatenate([level.vector for level in levels]) if levels else np.zeros(0)
+        for level, a, b in zip(levels, offsets[:-1], offsets[1:]):
+            level.matrix, level.vector = matrix[a:b], vector[a:b]
+        return cls(levels, matrix, vector, offsets)
+
+    def __iter__(self) -> Iterator[TaskLevel]:
+        return iter(self.levels)
+
+    def __len__(self) -> int:
+        return len(self.levels)
 
 
 @dataclass
@@ -219,6 +248,52 @@ def residual_norm(matrix: np.ndarray, vector: np.ndarray, x: np.ndarray) -> floa
     return math.sqrt(total)
 
 
+@numba.njit(cache=True)
+def residual_norms(matrices: np.ndarray, vectors: np.ndarray, offsets: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """|A_k x - b_k| of every level k of the stacked rows (level k: rows offsets[k] ..
+    offsets[k + 1] - 1), the levels' slacks in one call."""
+    norms = np.zeros(offsets.size - 1)
+    for k in range(norms.size):
+        a, b = offsets[k], offsets[k + 1]
+        norms[k] = residual_norm(matrices[a:b], vectors[a:b], x)
+    return norms
+
+
+@numba.njit(cache=True)
+def solve_levels(
+    matrices: np.ndarray,
+    vectors: np.ndarray,
+    offsets: np.ndarray,
+    first: int,
+    x: np.ndarray,
+    basis: np.ndarray,
+    regularization: float,
+    inequalities: np.ndarray,
+    current: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`unconstrained_step` on the stacked levels from `first` on while their unconstrained
+    optima stay feasible, in one call (a kernel call per level cost its dispatch and
+    boxing, ~10 us each). Returns the level it stopped at (the level count when all are
+    done), x, Z and C x there, and that level's reduced rows, Hessian and gradient for
+    the backend. A level without freedom left keeps its residual."""
+    count = offsets.size - 1
+    projected, hessian, gradient = np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0)
+    for k in range(first, count):
+        if basis.shape[1] == 0:
+            continue
+        a, b = offsets[k], offsets[k + 1]
+        projected, hessian, gradient, _, moved, feasible, x_next, basis_next = unconstrained_step(
+            np.ascontiguousarray(matrices[a:b]), np.ascontiguousarray(vectors[a:b]), basis, x, regularization,
+            inequalities, current, lower, upper, k + 1 < count,
+        )  # fmt: skip
+        if not feasible:
+            return k, x, basis, current, projected, hessian, gradient
+        x, basis, current = x_next, basis_next, moved
+    return count, x, basis, current, projected, hessian, gradient
+
+
 class HierarchicalQp:
     """Cascade of inequality-constrained least-squares QPs on one backend."""
 
@@ -229,10 +304,18 @@ class HierarchicalQp:
         # (~15 ms) in the first cycle that needs the backend.
         advance(np.zeros(2), np.eye(2), np.zeros(2), np.zeros((1, 2)), True)
 
-    def solve(self, constraints: PhysicalConstraints, levels: list[TaskLevel]) -> tuple[np.ndarray, list[LevelResult]]:
-        """x and one result per level. Raises SolverError when level 1 is singular or
-        infeasible or when the first task level fails."""
+    def solve(
+        self, constraints: PhysicalConstraints, levels: list[TaskLevel] | StackedLevels
+    ) -> tuple[np.ndarray, list[LevelResult]]:
+        """x and one result per level (pass the levels stacked to save copying them).
+        Raises SolverError when level 1 is singular or infeasible or when the first task
+        level fails. Levels solved in one kernel call share its time equally (the first
+        also carries level 1's elimination)."""
         started = time.perf_counter()
+        if not isinstance(levels, StackedLevels):  # copies: the caller's levels stay as they are
+            levels = StackedLevels.of([TaskLevel(lv.priority, lv.tasks, lv.matrix, lv.vector) for lv in levels])
+        stack = levels
+        levels, matrices, vectors, offsets = stack.levels, stack.matrix, stack.vector, stack.offsets
         x, basis, ok = eliminate_equalities(constraints.equalities, constraints.equality_targets)
         if not ok:
             raise SolverError("level 1 is singular: dependent contact or dynamics rows", 1, "singular")
@@ -240,42 +323,49 @@ class HierarchicalQp:
         current = inequalities @ x
         lower = constraints.lower - FEASIBILITY  # tolerance: x sits on its active bounds
         upper = constraints.upper + FEASIBILITY
+        if not levels:
+            return x, []
         results: list[LevelResult] = []
         elapsed = time.perf_counter() - started
-        for index, level in enumerate(levels):
-            level_started = time.perf_counter()
-            if basis.shape[1] == 0:  # no freedom left: the level keeps its residual
-                results.append(LevelResult(level.priority, level.tasks, True, 0.0))
-                continue
-            shrink = index + 1 < len(levels)
-            projected, hessian, gradient, step, moved, feasible, x_next, basis_next = unconstrained_step(
-                level.matrix, level.vector, basis, x, self.regularization, inequalities, current, lower, upper, shrink
+        index = 0
+        while index < len(levels):
+            batch_started = time.perf_counter()
+            stop, x, basis, current, projected, hessian, gradient = solve_levels(
+                matrices, vectors, offsets, index, x, basis, self.regularization, inequalities, current, lower, upper
             )
-            if not feasible:  # an inequality is active: the backend solves the QP
-                rows = inequalities @ basis
-                # Rows the remaining freedom cannot move are left out (they hold already).
-                movable = np.einsum("ij,ij->i", rows, rows) > ROW_TOLERANCE
-                try:
-                    step = self.backend.solve(
-                        hessian,
-                        gradient,
-                        rows[movable],
-                        (lower - current)[movable],
-                        (upper - current)[movable],
-                        level.priority,
-                    )
-                except SolverError:
-                    results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
-                    if not results[:-1]:
-                        raise
-                    break
-                moved = current + rows @ step
-                x_next, basis_next = advance(x, basis, step, projected, shrink)
-            x, basis, current = x_next, basis_next, moved
+            if stop > index:
+                share = (time.perf_counter() - batch_started) / (stop - index)
+                for level in levels[index:stop]:
+                    results.append(LevelResult(level.priority, level.tasks, True, share + elapsed))
+                    elapsed = 0.0
+            if stop == len(levels):
+                break
+            level = levels[stop]  # an inequality is active: the backend solves the QP
+            level_started = time.perf_counter()
+            rows = inequalities @ basis
+            # Rows the remaining freedom cannot move are left out (they hold already).
+            movable = np.einsum("ij,ij->i", rows, rows) > ROW_TOLERANCE
+            try:
+                step = self.backend.solve(
+                    hessian,
+                    gradient,
+                    rows[movable],
+                    (lower - current)[movable],
+                    (upper - current)[movable],
+                    level.priority,
+                )
+            except SolverError:
+                results.append(LevelResult(level.priority, level.tasks, False, time.perf_counter() - level_started))
+                if not results[:-1]:
+                    raise
+                break
+            current = current + rows @ step
+            x, basis = advance(x, basis, step, projected, stop + 1 < len(levels))
             results.append(
                 LevelResult(level.priority, level.tasks, True, time.perf_counter() - level_started + elapsed)
             )
             elapsed = 0.0
-        for result, level in zip(results, levels):
-            result.slack_norm = residual_norm(level.matrix, level.vector, x)
+            index = stop + 1
+        for result, norm in zip(results, residual_norms(matrices, vectors, offsets, x)):
+            result.slack_norm = float(norm)
         return x, results

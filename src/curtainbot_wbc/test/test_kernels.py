@@ -12,7 +12,16 @@ from hypothesis import strategies as st
 
 from curtainbot_wbc.config import TaskGains
 from curtainbot_wbc.controller import integrate_desired
-from curtainbot_wbc.hierarchical_qp import cholesky_solve, eliminate_equalities, null_space, residual_norm
+from curtainbot_wbc.hierarchical_qp import (
+    StackedLevels,
+    TaskLevel,
+    cholesky_solve,
+    eliminate_equalities,
+    null_space,
+    residual_norm,
+    residual_norms,
+    solve_levels,
+)
 from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.tasks import fill_motion_rows, fill_posture_task
 
@@ -155,6 +164,66 @@ def test_residual_norm_is_numpys() -> None:
     rng = np.random.default_rng(3)
     matrix, vector, x = rng.normal(size=(9, 14)), rng.normal(size=9), rng.normal(size=14)
     assert residual_norm(matrix, vector, x) == pytest.approx(np.linalg.norm(matrix @ x - vector), rel=1e-13)
+
+
+def _lexicographic_reference(levels: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray, eps: float) -> np.ndarray:
+    """Each level's regularized least squares in the null space left by the ones above,
+    with numpy's solve and scipy's SVD null space (another basis of the same subspace)."""
+    basis = np.eye(x.size)
+    for matrix, vector in levels:
+        if basis.shape[1] == 0:
+            break
+        projected = matrix @ basis
+        step = np.linalg.solve(
+            projected.T @ projected + eps * np.eye(basis.shape[1]), projected.T @ (vector - matrix @ x)
+        )
+        x = x + basis @ step
+        basis = basis @ scipy.linalg.null_space(projected)
+    return x
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), rows=st.lists(st.integers(1, 8), min_size=1, max_size=4))
+def test_solve_levels_is_the_lexicographic_least_squares(seed: int, rows: list[int]) -> None:
+    """With inactive inequalities the stacked cascade is the level-by-level reference (levels
+    past the freedom keep their residual); a bound the next optimum would cross stops it
+    there with x, Z and C x as the levels above left them."""
+    rng = np.random.default_rng(seed)
+    n, eps = 12, 1e-6
+    levels = [(rng.normal(size=(r, n)), rng.normal(size=r)) for r in rows]
+    stack = StackedLevels.of([TaskLevel(k, (), m, v) for k, (m, v) in enumerate(levels)])
+    x0, inequalities = rng.normal(size=n), rng.normal(size=(5, n))
+    free = np.full(5, np.inf)
+    stop, x, basis, current, *_ = solve_levels(
+        stack.matrix, stack.vector, stack.offsets, 0, x0, np.eye(n), eps, inequalities, inequalities @ x0, -free, free
+    )
+    assert stop == len(rows)
+    np.testing.assert_allclose(x, _lexicographic_reference(levels, x0, eps), rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(current, inequalities @ x, rtol=1e-9, atol=1e-9)
+    assert basis.shape[1] == max(n - sum(rows[:-1]), 0)  # the last level leaves Z as it is
+    norms = residual_norms(stack.matrix, stack.vector, stack.offsets, x)
+    np.testing.assert_allclose(norms, [np.linalg.norm(m @ x - v) for m, v in levels], rtol=1e-12, atol=1e-14)
+    first = _lexicographic_reference(levels[:1], x0, eps)
+    upper = free.copy()
+    upper[0] = (inequalities @ first)[0] - 1.0  # level 0's optimum crosses row 0's bound
+    stop, x, basis, current, projected, hessian, gradient = solve_levels(
+        stack.matrix, stack.vector, stack.offsets, 0, x0, np.eye(n), eps, inequalities, inequalities @ x0, -free, upper
+    )
+    assert stop == 0
+    np.testing.assert_array_equal(x, x0)
+    np.testing.assert_array_equal(basis, np.eye(n))
+    np.testing.assert_allclose(projected, levels[0][0], rtol=1e-14)
+    np.testing.assert_allclose(hessian, levels[0][0].T @ levels[0][0] + eps * np.eye(n), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(gradient, levels[0][0].T @ (levels[0][0] @ x0 - levels[0][1]), rtol=1e-12, atol=1e-12)
+
+
+def test_stacked_levels_share_the_rows() -> None:
+    """Rows written into a level after stacking are the stack's rows."""
+    levels = [TaskLevel(2, ("a",), np.zeros((2, 3)), np.zeros(2)), TaskLevel(3, ("b",), np.ones((1, 3)), np.ones(1))]
+    stack = StackedLevels.of(levels)
+    levels[0].matrix[1, 2], levels[1].vector[0] = 5.0, 7.0
+    np.testing.assert_array_equal(stack.offsets, [0, 2, 3])
+    assert stack.matrix[1, 2] == 5.0 and stack.vector[2] == 7.0 and stack.matrix[2].tolist() == [1.0, 1.0, 1.0]
 
 
 NV = 30  # floating base (6) + 24 joints, as the robot's
