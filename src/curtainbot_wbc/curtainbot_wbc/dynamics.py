@@ -113,7 +113,10 @@ class WholeBodyDynamics:
         return q, v
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """All the cycle's dynamics terms at (q, v)."""
+        """All the cycle's dynamics terms at (q, v); `self.v` holds v after it (the tasks
+        take frame twists as J v)."""
+        if v is not self.v:
+            self.v[:] = v
         pin.computeAllTerms(self.model, self.data, q, v)
         pin.forwardKinematics(self.model, self.data, q, v, self._zero)
         pin.updateFramePlacements(self.model, self.data)

@@ -54,6 +54,9 @@ class TaskError:
     angular: float  # [rad]
 
 
+_NO_ANGULAR = np.zeros(3)  # a position task's angular terms (its rows are linear only)
+
+
 @numba.njit(cache=True)
 def fill_motion_rows(
     matrix: np.ndarray,
@@ -61,7 +64,8 @@ def fill_motion_rows(
     jacobian: np.ndarray,
     velocity: np.ndarray,
     drift: np.ndarray,
-    linear_error: np.ndarray,
+    target_position: np.ndarray,
+    position: np.ndarray,
     angular_error: np.ndarray,
     linear_velocity: np.ndarray,
     angular_velocity: np.ndarray,
@@ -70,17 +74,29 @@ def fill_motion_rows(
     kp: np.ndarray,
     kd: np.ndarray,
     scale: float,
-) -> None:
+) -> tuple[float, float]:
     """sqrt(w) (J vdot) = sqrt(w) (a_des + Kp e + Kd (v_des - J v) - Jdot v) into a block of
-    3 (linear only) or 6 rows (linear, angular); one kernel instead of a dozen numpy calls."""
+    3 (linear only) or 6 rows (linear, angular), e = (target_position - position,
+    angular_error), v the generalized velocity (J v is the frame's twist: no Pinocchio
+    call for it). Returns |e_linear| and |e_angular| (0 for 3 rows). One kernel instead
+    of a dozen numpy calls."""
+    linear_norm = angular_norm = 0.0
     for r in range(matrix.shape[0]):
         axis = r % 3
-        error = linear_error[axis] if r < 3 else angular_error[axis]
+        if r < 3:
+            error = target_position[axis] - position[axis]
+            linear_norm += error * error
+        else:
+            error = angular_error[axis]
+            angular_norm += error * error
         desired = linear_velocity[axis] if r < 3 else angular_velocity[axis]
         feedforward = linear_acceleration[axis] if r < 3 else angular_acceleration[axis]
+        twist = 0.0
         for c in range(jacobian.shape[1]):
             matrix[r, c] = scale * jacobian[r, c]
-        vector[r] = scale * (feedforward + kp[r] * error + kd[r] * (desired - velocity[r]) - drift[r])
+            twist += jacobian[r, c] * velocity[c]
+        vector[r] = scale * (feedforward + kp[r] * error + kd[r] * (desired - twist) - drift[r])
+    return math.sqrt(linear_norm), math.sqrt(angular_norm)
 
 
 def fill_frame_task(
@@ -94,14 +110,13 @@ def fill_frame_task(
 ) -> TaskError:
     """6-D pose task on one frame into a 6-row block."""
     placement = dynamics.frame_placement(frame)
-    linear_error = target.position - placement.translation
     angular_error = pin.log3(target.rotation @ placement.rotation.T)
-    fill_motion_rows(
-        matrix, vector, dynamics.frame_jacobian(frame), dynamics.frame_velocity(frame), dynamics.frame_drift(frame),
-        linear_error, angular_error, target.linear_velocity, target.angular_velocity,
+    linear, angular = fill_motion_rows(
+        matrix, vector, dynamics.frame_jacobian(frame), dynamics.v, dynamics.frame_drift(frame),
+        target.position, placement.translation, angular_error, target.linear_velocity, target.angular_velocity,
         target.linear_acceleration, target.angular_acceleration, gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
-    return TaskError(name, math.hypot(*linear_error.tolist()), math.hypot(*angular_error.tolist()))  # floats: faster
+    return TaskError(name, linear, angular)
 
 
 def fill_foot_task(
@@ -113,13 +128,12 @@ def fill_foot_task(
     gains: TaskGains,
 ) -> float:
     """3-D position task of one swing foot into a 3-row block; returns the error [m]."""
-    error = target.position - dynamics.frame_placement(frame).translation
-    fill_motion_rows(
-        matrix, vector, dynamics.frame_jacobian(frame), dynamics.frame_velocity(frame), dynamics.frame_drift(frame),
-        error, error, target.velocity, target.velocity, target.acceleration, target.acceleration,
-        gains.kp, gains.kd, math.sqrt(gains.weight),
+    linear, _ = fill_motion_rows(
+        matrix, vector, dynamics.frame_jacobian(frame), dynamics.v, dynamics.frame_drift(frame),
+        target.position, dynamics.frame_placement(frame).translation, _NO_ANGULAR, target.velocity, _NO_ANGULAR,
+        target.acceleration, _NO_ANGULAR, gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
-    return math.hypot(*error.tolist())
+    return linear
 
 
 @numba.njit(cache=True)

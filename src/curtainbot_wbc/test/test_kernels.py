@@ -326,23 +326,28 @@ def test_acceleration_bounds_stop_inside_the_limits(seed: int, horizon: float) -
 @pytest.mark.parametrize("rows", [3, 6])
 def test_fill_motion_rows_against_numpy(rows: int) -> None:
     """sqrt(w) J vdot = sqrt(w) (a_des + Kp e + Kd (v_des - J v) - Jdot v), linear rows
-    first; the force columns left alone."""
+    first, e = (target - position, angular error); the force columns left alone; the
+    errors' norms returned."""
     rng = np.random.default_rng(rows)
     contacts = 3
     jacobian = rng.normal(size=(rows, NV))
-    velocity, drift = rng.normal(size=rows), rng.normal(size=rows)
-    errors, velocities, accelerations = (rng.normal(size=(2, 3)) for _ in range(3))
+    velocity, drift = rng.normal(size=NV), rng.normal(size=rows)
+    target, position = rng.normal(size=3), rng.normal(size=3)
+    angular_error, velocities, accelerations = rng.normal(size=3), rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
     kp, kd, weight = rng.uniform(1.0, 100.0, 6), rng.uniform(1.0, 20.0, 6), 7.0
     matrix, vector = np.full((rows, NV + 3 * contacts), 5.0), np.zeros(rows)
-    fill_motion_rows(
-        matrix, vector, jacobian, velocity, drift, errors[0], errors[1], velocities[0], velocities[1],
+    linear, angular = fill_motion_rows(
+        matrix, vector, jacobian, velocity, drift, target, position, angular_error, velocities[0], velocities[1],
         accelerations[0], accelerations[1], kp, kd, np.sqrt(weight),
     )  # fmt: skip
-    error, desired, feedforward = (x.ravel()[:rows] for x in (errors, velocities, accelerations))
-    expected = feedforward + kp[:rows] * error + kd[:rows] * (desired - velocity) - drift
+    error = np.concatenate((target - position, angular_error))[:rows]
+    desired, feedforward = (x.ravel()[:rows] for x in (velocities, accelerations))
+    expected = feedforward + kp[:rows] * error + kd[:rows] * (desired - jacobian @ velocity) - drift
     np.testing.assert_allclose(matrix[:, :NV], np.sqrt(weight) * jacobian, rtol=1e-15)
-    np.testing.assert_allclose(vector, np.sqrt(weight) * expected, rtol=1e-13)
+    np.testing.assert_allclose(vector, np.sqrt(weight) * expected, rtol=1e-12)
     assert (matrix[:, NV:] == 5.0).all()
+    assert linear == pytest.approx(np.linalg.norm(target - position), rel=1e-14)
+    assert angular == (pytest.approx(np.linalg.norm(angular_error), rel=1e-14) if rows == 6 else 0.0)
 
 
 def test_fill_posture_task_against_numpy() -> None:
