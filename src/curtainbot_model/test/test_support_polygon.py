@@ -72,3 +72,13 @@ def test_hull_vertices_are_qhulls(seed: int, count: int, repeats: int) -> None:
     assert sorted(hull) == sorted(map(tuple, points[reference.vertices].tolist()))
     area = 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(hull, hull[1:] + hull[:1]))
     assert area == pytest.approx(reference.volume, rel=1e-12)
+
+
+def test_feet_as_an_array_of_3d_points_are_their_x_y() -> None:
+    """An n x 3 array (the WBC's stance feet) gives the margin of its rows' x, y."""
+    rng = np.random.default_rng(2)
+    feet = rng.uniform(-1.0, 1.0, size=(6, 3))
+    point = rng.uniform(-0.5, 0.5, size=3)
+    expected = support_margin(point, [(x, y) for x, y, _ in feet.tolist()])
+    assert support_margin(point, feet) == expected
+    assert support_margin(point, np.asfortranarray(feet)) == expected

@@ -32,7 +32,7 @@ from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, StackedLevels, TaskLevel
-from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
+from curtainbot_wbc.physical_rows import actuated_torques, all_finite, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
 from curtainbot_wbc.tasks import (
     FootTarget,
@@ -125,6 +125,7 @@ class _Layout:
         self.n = n = nv + 3 * nc
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
+        self.foot_positions = np.zeros((nc, 3))  # stance feet's sphere centres [m], odom
         # Equality rows: stance feet (3 per foot), then the floating-base dynamics (6). In
         # that order the Householder QR of level 1 skips the contact rows' zero force columns.
         self.equalities = np.zeros((6 + 3 * nc, n))
@@ -301,9 +302,11 @@ class WholeBodyController:
         layout = self._layout(tuple(i for i, foot in enumerate(targets.feet) if foot.in_contact))
         nv, actuated, f0 = dyn.nv, dyn.v_index, self.force_scale
         joint_q, joint_v = q[dyn.q_index], v[actuated]
-        jc, drift = layout.contact_jacobian, layout.contact_drift
+        jc, drift, feet = layout.contact_jacobian, layout.contact_drift, layout.foot_positions
+        placements = dyn.data.oMf
         for k, leg in enumerate(layout.stance):
             dyn.contact_jacobian_and_drift(leg, jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3])
+            feet[k] = placements[dyn.foot_frames[leg]].translation
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
         torque_matrix, torque_vector = layout.blocks["torque"]
@@ -347,12 +350,10 @@ class WholeBodyController:
         x, levels = self.solver.solve(layout.constraints, layout.stacked)
         vdot, forces = x[:nv], f0 * x[nv:]
         torques = actuated_torques(mass, nle, jc, actuated, vdot, forces)
-        if not (np.isfinite(x).all() and np.isfinite(torques).all()):
+        if not all_finite(x, torques):
             raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
         joint_vdot = vdot[actuated]
         desired_q, desired_v = self._integrate(joint_q, joint_v, joint_vdot)
-        placements = dyn.data.oMf
-        feet = [placements[dyn.foot_frames[leg]].translation for leg in layout.stance]
         return WbcCommand(
             joint_positions=desired_q,
             joint_velocities=desired_v,

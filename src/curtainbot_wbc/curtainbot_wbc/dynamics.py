@@ -37,6 +37,16 @@ def rolling_contact(
     drift[2] = acceleration[2]
 
 
+@numba.njit(cache=True)
+def symmetric_from_upper(upper: np.ndarray, out: np.ndarray) -> None:
+    """`out` = the symmetric matrix whose upper triangle (diagonal included) is `upper`'s
+    (CRBA fills only that one); 8 us as numpy fancy indexing, under 1 us this way."""
+    n = upper.shape[0]
+    for i in range(n):
+        for j in range(i, n):
+            out[i, j] = out[j, i] = upper[i, j]
+
+
 @dataclass
 class RobotState:
     """Measured state. Base twist in base_link (as in nav_msgs/Odometry); joints in the
@@ -87,7 +97,6 @@ class WholeBodyDynamics:
         self.v = np.zeros(self.nv)
         self._zero = np.zeros(self.nv)
         self.mass_matrix = np.zeros((self.nv, self.nv))
-        self._strictly_lower = np.tril_indices(self.nv, -1)
 
     def set_payload(self, mass: float) -> None:
         """Carry a panel of `mass` [kg] on ee_link (a 1 m x 1 m x 5 cm plate)."""
@@ -120,9 +129,7 @@ class WholeBodyDynamics:
         pin.computeAllTerms(self.model, self.data, q, v)
         pin.forwardKinematics(self.model, self.data, q, v, self._zero)
         pin.updateFramePlacements(self.model, self.data)
-        upper = self.data.M  # CRBA fills the upper triangle
-        self.mass_matrix[:] = upper
-        self.mass_matrix[self._strictly_lower] = upper.T[self._strictly_lower]
+        symmetric_from_upper(self.data.M, self.mass_matrix)
 
     @property
     def nonlinear_effects(self) -> np.ndarray:

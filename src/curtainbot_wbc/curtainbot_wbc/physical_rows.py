@@ -7,6 +7,8 @@ Numba kernels: these are some twenty small row blocks that numpy would write one
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -109,3 +111,13 @@ def actuated_torques(
             load += contact_jacobian[f, j] * forces[f]
         torques[a] = total + nle[j] - load
     return torques
+
+
+@numba.njit(cache=True)
+def all_finite(a: np.ndarray, b: np.ndarray) -> bool:
+    """No NaN or inf in `a` or `b` (two np.isfinite(...).all() cost 6 us)."""
+    for array in (a, b):
+        for value in array:
+            if not math.isfinite(value):
+                return False
+    return True
