@@ -173,15 +173,29 @@ def null_space(matrix: np.ndarray) -> np.ndarray:
         tau[j] = 2.0 / _dot(reflectors, j, reflectors, j, j, stop)
         for i in range(j + 1, k):
             _reflect(reflectors, j, tau[j], reflectors, i, j, stop)
-    # Q [0; I] = H_0 ... H_(k-1) [0; I], built as rows (each a basis vector, contiguous).
-    basis_t = np.zeros((d - k, d))
-    for r in range(d - k):
-        basis_t[r, k + r] = 1.0
+    # Q [0; I] = H_0 ... H_(k-1) [0; I], the last reflector first. The inner loops run
+    # along the basis's rows (all columns at once, contiguous: they vectorize, where a dot
+    # product per column would not); each column's sums keep the column-wise order.
+    width = d - k
+    basis = np.zeros((d, width))
+    for r in range(width):
+        basis[k + r, r] = 1.0
+    scale = np.empty(width)
     for j in range(k - 1, -1, -1):
-        if tau[j] != 0.0:
-            for r in range(d - k):
-                _reflect(reflectors, j, tau[j], basis_t, r, j, extent[j])
-    return basis_t.T.copy()
+        if tau[j] == 0.0:
+            continue
+        scale[:] = 0.0
+        for t in range(j, extent[j]):
+            u = reflectors[j, t]
+            for r in range(width):
+                scale[r] += u * basis[t, r]
+        for r in range(width):
+            scale[r] = tau[j] * scale[r]
+        for t in range(j, extent[j]):
+            u = reflectors[j, t]
+            for r in range(width):
+                basis[t, r] -= scale[r] * u
+    return basis
 
 
 @numba.njit(cache=True)
