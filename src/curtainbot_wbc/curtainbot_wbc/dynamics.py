@@ -1,8 +1,8 @@
 """Floating-base dynamics of the robot from Pinocchio, computed once per cycle.
 
-One `update(q, v)` runs two passes (computeAllTerms: mass matrix, nonlinear effects,
-joint Jacobians, centre of mass; forwardKinematics with zero acceleration: the drift
-terms) and frame placements; every frame Jacobian and drift after that is a cheap read.
+One `update(q, v)` runs computeAllTerms (mass matrix, nonlinear effects, joint Jacobians,
+centre of mass, and the joints' accelerations at zero vdot: the drift terms) and frame
+placements; every frame Jacobian and drift after that is a cheap read.
 The panel is a variable payload rigidly attached to ee_link.
 """
 
@@ -95,7 +95,6 @@ class WholeBodyDynamics:
         self.payload_mass = 0.0
         self.q = pin.neutral(self.model)
         self.v = np.zeros(self.nv)
-        self._zero = np.zeros(self.nv)
         self.mass_matrix = np.zeros((self.nv, self.nv))
 
     def set_payload(self, mass: float) -> None:
@@ -126,8 +125,9 @@ class WholeBodyDynamics:
         take frame twists as J v)."""
         if v is not self.v:
             self.v[:] = v
+        # computeAllTerms' forward pass also leaves the joints' accelerations at zero vdot
+        # in data.a (the drifts): no forwardKinematics(q, v, 0) pass (tested).
         pin.computeAllTerms(self.model, self.data, q, v)
-        pin.forwardKinematics(self.model, self.data, q, v, self._zero)
         pin.updateFramePlacements(self.model, self.data)
         symmetric_from_upper(self.data.M, self.mass_matrix)
 

@@ -72,3 +72,18 @@ def test_contact_drift_is_the_rolling_contacts_acceleration(dynamics, seed: int,
     ahead = _rolling_velocity(dynamics, pin.integrate(dynamics.model, q, v * h), v, leg)
     behind = _rolling_velocity(dynamics, pin.integrate(dynamics.model, q, -v * h), v, leg)
     np.testing.assert_allclose(drift, (ahead - behind) / (2.0 * h), atol=1e-5 * (1.0 + np.abs(drift).max()))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_update_leaves_the_drifts_of_a_zero_acceleration_pass(dynamics: WholeBodyDynamics, seed: int) -> None:
+    """update() relies on computeAllTerms leaving data.a at zero vdot: every frame's drift
+    equals the one after an explicit forwardKinematics(q, v, 0) on fresh data."""
+    q, v = _random_state(dynamics, seed)
+    dynamics.update(q, v)
+    data = dynamics.model.createData()
+    pin.forwardKinematics(dynamics.model, data, q, v, np.zeros(dynamics.nv))
+    pin.updateFramePlacements(dynamics.model, data)
+    for frame in (*dynamics.foot_frames, dynamics.base_frame, dynamics.ee_frame):
+        expected = pin.getFrameClassicalAcceleration(dynamics.model, data, frame, LWA).vector
+        np.testing.assert_allclose(dynamics.frame_drift(frame), expected, rtol=1e-12, atol=1e-12)
+        assert np.abs(expected).max() > 1e-3  # v != 0: a drift the test can tell apart from zero
