@@ -12,8 +12,18 @@ from hypothesis import strategies as st
 
 from curtainbot_wbc.config import TaskGains
 from curtainbot_wbc.controller import integrate_desired
-from curtainbot_wbc.hierarchical_qp import cholesky_solve, eliminate_equalities, null_space, residual_norm
-from curtainbot_wbc.physical_rows import actuated_torques, fill_acceleration_bounds, fill_physical_rows
+from curtainbot_wbc.dynamics import symmetric_from_upper
+from curtainbot_wbc.hierarchical_qp import (
+    StackedLevels,
+    TaskLevel,
+    cholesky_solve,
+    eliminate_equalities,
+    null_space,
+    residual_norm,
+    residual_norms,
+    solve_levels,
+)
+from curtainbot_wbc.physical_rows import actuated_torques, all_finite, fill_acceleration_bounds, fill_physical_rows
 from curtainbot_wbc.tasks import fill_motion_rows, fill_posture_task
 
 SETTINGS = settings(max_examples=60, deadline=None)
@@ -157,6 +167,67 @@ def test_residual_norm_is_numpys() -> None:
     assert residual_norm(matrix, vector, x) == pytest.approx(np.linalg.norm(matrix @ x - vector), rel=1e-13)
 
 
+def _lexicographic_reference(levels: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray, eps: float) -> np.ndarray:
+    """Each level's regularized least squares in the null space left by the ones above,
+    with numpy's solve and scipy's SVD null space (another basis of the same subspace)."""
+    basis = np.eye(x.size)
+    for matrix, vector in levels:
+        if basis.shape[1] == 0:
+            break
+        projected = matrix @ basis
+        step = np.linalg.solve(
+            projected.T @ projected + eps * np.eye(basis.shape[1]), projected.T @ (vector - matrix @ x)
+        )
+        x = x + basis @ step
+        basis = basis @ scipy.linalg.null_space(projected)
+    return x
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), rows=st.lists(st.integers(1, 8), min_size=1, max_size=4))
+def test_solve_levels_is_the_lexicographic_least_squares(seed: int, rows: list[int]) -> None:
+    """With inactive inequalities the stacked cascade is the level-by-level reference (levels
+    past the freedom keep their residual); a bound the next optimum would cross stops it
+    there with x, Z and C x as the levels above left them."""
+    rng = np.random.default_rng(seed)
+    n, eps = 12, 1e-6
+    levels = [(rng.normal(size=(r, n)), rng.normal(size=r)) for r in rows]
+    stack = StackedLevels.of([TaskLevel(k, (), m, v) for k, (m, v) in enumerate(levels)])
+    x0, inequalities = rng.normal(size=n), rng.normal(size=(5, n))
+    free = np.full(5, np.inf)
+    stop, x, basis, current, *_ = solve_levels(
+        stack.matrix, stack.vector, stack.offsets, 0, x0, np.eye(n), eps, inequalities, inequalities @ x0, -free, free
+    )
+    assert stop == len(rows)
+    # eps keeps ill-conditioned random levels solvable; both sides round at ~1e-9 there
+    np.testing.assert_allclose(x, _lexicographic_reference(levels, x0, eps), rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(current, inequalities @ x, rtol=1e-9, atol=1e-9)
+    assert basis.shape[1] == max(n - sum(rows[:-1]), 0)  # the last level leaves Z as it is
+    norms = residual_norms(stack.matrix, stack.vector, stack.offsets, x)
+    np.testing.assert_allclose(norms, [np.linalg.norm(m @ x - v) for m, v in levels], rtol=1e-12, atol=1e-14)
+    first = _lexicographic_reference(levels[:1], x0, eps)
+    upper = free.copy()
+    upper[0] = (inequalities @ first)[0] - 1.0  # level 0's optimum crosses row 0's bound
+    stop, x, basis, current, projected, hessian, gradient = solve_levels(
+        stack.matrix, stack.vector, stack.offsets, 0, x0, np.eye(n), eps, inequalities, inequalities @ x0, -free, upper
+    )
+    assert stop == 0
+    np.testing.assert_array_equal(x, x0)
+    np.testing.assert_array_equal(basis, np.eye(n))
+    np.testing.assert_allclose(projected, levels[0][0], rtol=1e-14)
+    np.testing.assert_allclose(hessian, levels[0][0].T @ levels[0][0] + eps * np.eye(n), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(gradient, levels[0][0].T @ (levels[0][0] @ x0 - levels[0][1]), rtol=1e-12, atol=1e-12)
+
+
+def test_stacked_levels_share_the_rows() -> None:
+    """Rows written into a level after stacking are the stack's rows."""
+    levels = [TaskLevel(2, ("a",), np.zeros((2, 3)), np.zeros(2)), TaskLevel(3, ("b",), np.ones((1, 3)), np.ones(1))]
+    stack = StackedLevels.of(levels)
+    levels[0].matrix[1, 2], levels[1].vector[0] = 5.0, 7.0
+    np.testing.assert_array_equal(stack.offsets, [0, 2, 3])
+    assert stack.matrix[1, 2] == 5.0 and stack.vector[2] == 7.0 and stack.matrix[2].tolist() == [1.0, 1.0, 1.0]
+
+
 NV = 30  # floating base (6) + 24 joints, as the robot's
 
 
@@ -257,23 +328,28 @@ def test_acceleration_bounds_stop_inside_the_limits(seed: int, horizon: float) -
 @pytest.mark.parametrize("rows", [3, 6])
 def test_fill_motion_rows_against_numpy(rows: int) -> None:
     """sqrt(w) J vdot = sqrt(w) (a_des + Kp e + Kd (v_des - J v) - Jdot v), linear rows
-    first; the force columns left alone."""
+    first, e = (target - position, angular error); the force columns left alone; the
+    errors' norms returned."""
     rng = np.random.default_rng(rows)
     contacts = 3
     jacobian = rng.normal(size=(rows, NV))
-    velocity, drift = rng.normal(size=rows), rng.normal(size=rows)
-    errors, velocities, accelerations = (rng.normal(size=(2, 3)) for _ in range(3))
+    velocity, drift = rng.normal(size=NV), rng.normal(size=rows)
+    target, position = rng.normal(size=3), rng.normal(size=3)
+    angular_error, velocities, accelerations = rng.normal(size=3), rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
     kp, kd, weight = rng.uniform(1.0, 100.0, 6), rng.uniform(1.0, 20.0, 6), 7.0
     matrix, vector = np.full((rows, NV + 3 * contacts), 5.0), np.zeros(rows)
-    fill_motion_rows(
-        matrix, vector, jacobian, velocity, drift, errors[0], errors[1], velocities[0], velocities[1],
+    linear, angular = fill_motion_rows(
+        matrix, vector, jacobian, velocity, drift, target, position, angular_error, velocities[0], velocities[1],
         accelerations[0], accelerations[1], kp, kd, np.sqrt(weight),
     )  # fmt: skip
-    error, desired, feedforward = (x.ravel()[:rows] for x in (errors, velocities, accelerations))
-    expected = feedforward + kp[:rows] * error + kd[:rows] * (desired - velocity) - drift
+    error = np.concatenate((target - position, angular_error))[:rows]
+    desired, feedforward = (x.ravel()[:rows] for x in (velocities, accelerations))
+    expected = feedforward + kp[:rows] * error + kd[:rows] * (desired - jacobian @ velocity) - drift
     np.testing.assert_allclose(matrix[:, :NV], np.sqrt(weight) * jacobian, rtol=1e-15)
-    np.testing.assert_allclose(vector, np.sqrt(weight) * expected, rtol=1e-13)
+    np.testing.assert_allclose(vector, np.sqrt(weight) * expected, rtol=1e-12)
     assert (matrix[:, NV:] == 5.0).all()
+    assert linear == pytest.approx(np.linalg.norm(target - position), rel=1e-14)
+    assert angular == (pytest.approx(np.linalg.norm(angular_error), rel=1e-14) if rows == 6 else 0.0)
 
 
 def test_fill_posture_task_against_numpy() -> None:
@@ -302,3 +378,25 @@ def test_integrate_desired_against_numpy() -> None:
     np.testing.assert_allclose(desired_q, expected_q, rtol=1e-15)
     np.testing.assert_allclose(desired_v, expected_v, rtol=1e-15)
     assert ((desired_q == lower) | (desired_q == upper)).any()  # some clipped
+
+
+def test_symmetric_from_upper_is_numpys() -> None:
+    """The upper triangle mirrored, whatever the lower one held."""
+    rng = np.random.default_rng(5)
+    upper = rng.normal(size=(NV, NV))
+    out = np.full((NV, NV), np.nan)
+    symmetric_from_upper(upper, out)
+    expected = np.triu(upper) + np.triu(upper, 1).T
+    np.testing.assert_array_equal(out, expected)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_all_finite_is_numpys(bad: float) -> None:
+    a, b = np.arange(5.0), np.linspace(-1.0, 1.0, 7)
+    assert all_finite(a, b)
+    for array, index in ((a, 0), (a, 4), (b, 3)):
+        broken = array.copy()
+        broken[index] = bad
+        pair = (broken, b) if array is a else (a, broken)
+        assert not all_finite(*pair)
+        assert not (np.isfinite(pair[0]).all() and np.isfinite(pair[1]).all())
