@@ -66,21 +66,25 @@ def integrate_desired(
         desired_q[i] = min(max(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot[i], lower[i]), upper[i])
 
 
+@numba.njit(cache=True)
+def orthonormality_error(rotation: np.ndarray) -> float:
+    """max |R R' - I| of a 3 x 3 matrix: numpy's matrix product and reductions cost 8 us
+    per matrix, Python floats 2 us, this kernel under 1 us."""
+    error = 0.0
+    for r in range(3):
+        for c in range(r, 3):
+            dot = rotation[r, 0] * rotation[c, 0] + rotation[r, 1] * rotation[c, 1] + rotation[r, 2] * rotation[c, 2]
+            error = max(error, abs(dot - 1.0) if r == c else abs(dot))
+    return error
+
+
 def _orthonormality_error(rotation: np.ndarray) -> float:
-    """max |R R' - I| (inf when R is not 3 x 3), on floats: numpy's matrix product and
-    reductions cost 8 us per 3 x 3 matrix, this 2 us."""
+    """orthonormality_error of anything array-like, inf when it is not 3 x 3."""
     try:
-        (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, dtype=float).tolist()
+        matrix = np.ascontiguousarray(rotation, dtype=float)
     except (TypeError, ValueError):
         return math.inf
-    return max(
-        abs(a * a + b * b + c * c - 1.0),
-        abs(d * d + e * e + f * f - 1.0),
-        abs(g * g + h * h + i * i - 1.0),
-        abs(a * d + b * e + c * f),
-        abs(a * g + b * h + c * i),
-        abs(d * g + e * h + f * i),
-    )
+    return orthonormality_error(matrix) if matrix.shape == (3, 3) else math.inf
 
 
 @dataclass
@@ -126,6 +130,10 @@ class _Layout:
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
         self.foot_positions = np.zeros((nc, 3))  # stance feet's sphere centres [m], odom
+        # Each stance foot's 3 rows, as views made once (slicing per cycle costs ~1 us a foot).
+        self.contact_rows = tuple(
+            (self.contact_jacobian[3 * k : 3 * k + 3], self.contact_drift[3 * k : 3 * k + 3]) for k in range(nc)
+        )
         # Equality rows: stance feet (3 per foot), then the floating-base dynamics (6). In
         # that order the Householder QR of level 1 skips the contact rows' zero force columns.
         self.equalities = np.zeros((6 + 3 * nc, n))
@@ -177,6 +185,13 @@ class _Layout:
                 stop = start + sizes[name]
                 self.blocks[name] = (level.matrix[start:stop], level.vector[start:stop])
                 start = stop
+        # Each swing foot's 3 task rows, as views made once.
+        self.swing_rows: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+        if self.swing:
+            matrix, vector = self.blocks["swing_feet"]
+            self.swing_rows = tuple(
+                (matrix[3 * k : 3 * k + 3], vector[3 * k : 3 * k + 3]) for k in range(len(self.swing))
+            )
         posture_matrix, _ = self.blocks["posture"]
         posture_matrix[np.arange(joints), dyn.v_index] = math.sqrt(cfg.tasks["posture"].weight)
         # Contact forces towards zero; x holds f / f0, so the weight [1/N^2] scales by f0^2.
@@ -199,7 +214,8 @@ class WholeBodyController:
         self.force_scale = robot.total_mass() * robot.gravity / len(robot.legs)  # f0 [N]
         self._torque_scale = math.sqrt(config.tasks["torque"].weight)
         self.failed_solves = 0
-        self._input_size = 13 + 2 * len(robot.joints) + 2 * 24 + 9 * len(robot.legs)
+        self._state_size = 13 + 2 * len(robot.joints)  # the flat inputs' state values, then the targets'
+        self._input_size = self._state_size + 2 * 24 + 9 * len(robot.legs)
         self._layouts: dict[tuple[int, ...], _Layout] = {}
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
@@ -269,7 +285,7 @@ class WholeBodyController:
                 f"state or targets: expected {joints} joints, 3-vectors, a quaternion and 3 x 3 rotations "
                 f"({self._input_size} values), got {flat.size} values"
             )
-        if not np.isfinite(flat).all():
+        if not all_finite(flat[: self._state_size], flat[self._state_size :]):
             raise InvalidInputError("state or targets: non-finite values")
         x, y, z, w = np.asarray(state.base_orientation, dtype=float).tolist()
         if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) > 1e-3:
@@ -299,13 +315,13 @@ class WholeBodyController:
         dyn.set_payload(targets.payload_mass)
         q, v = dyn.configuration(state)
         dyn.update(q, v)
-        layout = self._layout(tuple(i for i, foot in enumerate(targets.feet) if foot.in_contact))
+        layout = self._layout(tuple([i for i, foot in enumerate(targets.feet) if foot.in_contact]))
         nv, actuated, f0 = dyn.nv, dyn.v_index, self.force_scale
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift, feet = layout.contact_jacobian, layout.contact_drift, layout.foot_positions
         placements = dyn.data.oMf
-        for k, leg in enumerate(layout.stance):
-            dyn.contact_jacobian_and_drift(leg, jc[3 * k : 3 * k + 3], drift[3 * k : 3 * k + 3])
+        for k, (leg, (jacobian_rows, drift_rows)) in enumerate(zip(layout.stance, layout.contact_rows)):
+            dyn.contact_jacobian_and_drift(leg, jacobian_rows, drift_rows)
             feet[k] = placements[dyn.foot_frames[leg]].translation
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
@@ -328,20 +344,9 @@ class WholeBodyController:
             fill_frame_task(*blocks["trunk"], dyn, dyn.base_frame, targets.trunk, tasks["trunk"], "trunk"),
         ]
         swing_error = 0.0
-        if layout.swing:
-            matrix, vector = blocks["swing_feet"]
-            for k, leg in enumerate(layout.swing):
-                swing_error = max(
-                    swing_error,
-                    fill_foot_task(
-                        matrix[3 * k : 3 * k + 3],
-                        vector[3 * k : 3 * k + 3],
-                        dyn,
-                        dyn.foot_frames[leg],
-                        targets.feet[leg],
-                        tasks["swing_feet"],
-                    ),
-                )
+        for leg, (matrix, vector) in zip(layout.swing, layout.swing_rows):
+            error = fill_foot_task(matrix, vector, dyn, dyn.foot_frames[leg], targets.feet[leg], tasks["swing_feet"])
+            swing_error = max(swing_error, error)
         errors.append(TaskError("swing_feet", swing_error, 0.0))
         errors.append(
             fill_posture_task(blocks["posture"][1], self.posture_reference, joint_q, joint_v, tasks["posture"])
@@ -360,7 +365,7 @@ class WholeBodyController:
             joint_accelerations=joint_vdot,
             joint_torques=torques,
             base_acceleration=vdot[:6],
-            contact_forces={leg: forces[3 * k : 3 * k + 3] for k, leg in enumerate(layout.stance)},
+            contact_forces=dict(zip(layout.stance, forces.reshape(-1, 3))),  # rows: views of forces
             levels=levels,
             task_errors=errors,
             support_margin=support_margin(dyn.center_of_mass(), feet),

@@ -7,11 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.spatial.transform
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from curtainbot_wbc.config import TaskGains
-from curtainbot_wbc.controller import integrate_desired
+from curtainbot_wbc.controller import integrate_desired, orthonormality_error
 from curtainbot_wbc.dynamics import symmetric_from_upper
 from curtainbot_wbc.hierarchical_qp import (
     StackedLevels,
@@ -204,7 +205,8 @@ def test_solve_levels_is_the_lexicographic_least_squares(seed: int, rows: list[i
     np.testing.assert_allclose(current, inequalities @ x, rtol=1e-9, atol=1e-9)
     assert basis.shape[1] == max(n - sum(rows[:-1]), 0)  # the last level leaves Z as it is
     norms = residual_norms(stack.matrix, stack.vector, stack.offsets, x)
-    np.testing.assert_allclose(norms, [np.linalg.norm(m @ x - v) for m, v in levels], rtol=1e-12, atol=1e-14)
+    # a near-zero residual m x - v of O(1) terms is only known to ~1e-14 absolute either way
+    np.testing.assert_allclose(norms, [np.linalg.norm(m @ x - v) for m, v in levels], rtol=1e-12, atol=1e-12)
     first = _lexicographic_reference(levels[:1], x0, eps)
     upper = free.copy()
     upper[0] = (inequalities @ first)[0] - 1.0  # level 0's optimum crosses row 0's bound
@@ -400,3 +402,15 @@ def test_all_finite_is_numpys(bad: float) -> None:
         pair = (broken, b) if array is a else (a, broken)
         assert not all_finite(*pair)
         assert not (np.isfinite(pair[0]).all() and np.isfinite(pair[1]).all())
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), scale=st.floats(1e-3, 1e3))
+def test_orthonormality_error_against_numpy(seed: int, scale: float) -> None:
+    """max |R R' - I| for random matrices, for rotations (~1e-16) and their transposes."""
+    rng = np.random.default_rng(seed)
+    matrix = scale * rng.normal(size=(3, 3))
+    rotation = scipy.spatial.transform.Rotation.random(random_state=seed).as_matrix()
+    for m in (matrix, rotation, rotation.T, matrix[:, ::-1]):
+        assert orthonormality_error(m) == pytest.approx(np.abs(m @ m.T - np.eye(3)).max(), rel=1e-12, abs=1e-15)
+    assert orthonormality_error(rotation) < 1e-14
