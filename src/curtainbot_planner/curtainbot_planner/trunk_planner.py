@@ -114,10 +114,15 @@ def plan_rest_to_rest_profile(t0: float, speed_max: float, ramp_time: float) -> 
     """Scalar s(t) from 0 to 1, at rest at both ends, |ds/dt| <= speed_max [1/s].
 
     Ramp up over `ramp_time`, cruise, ramp down; a single minimum-jerk segment (peak
-    speed 1.875 / T) when the distance is too short to cruise.
+    speed 1.875 / T, peak acceleration 5.77 / T^2) when the distance is too short to
+    cruise, no shorter than keeps its acceleration within the ramps' (1.875 speed_max /
+    ramp_time): a small move by the speed limit alone took 0.1 s (a 0.45 deg turn at
+    4 rad/s^2).
     """
     if speed_max * ramp_time >= 1.0:
-        return PiecewiseQuintic([Quintic.rest_to_rest(t0, max(1.875 / speed_max, 1e-3), [0.0], [1.0])])
+        by_speed = 1.875 / speed_max
+        by_acceleration = math.sqrt(10.0 / math.sqrt(3.0) * ramp_time / (1.875 * speed_max))
+        return PiecewiseQuintic([Quintic.rest_to_rest(t0, max(by_speed, by_acceleration, 1e-3), [0.0], [1.0])])
     zero = np.zeros(1)
     up = _ramp(t0, ramp_time, zero, zero, zero, np.array([speed_max]))
     s_up = float(up.evaluate(up.t1)[0][0])

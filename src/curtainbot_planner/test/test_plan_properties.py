@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from curtainbot_planner.exceptions import UnstablePlanError
@@ -70,6 +70,12 @@ def check_whole_plan(planner: MotionPlanner, motion, samples, assert_c2) -> None
 
 @settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(gait=gaits(), dx=st.floats(-0.5, 0.5), dy=st.floats(-0.3, 0.3), dyaw=st.floats(-0.4, 0.4))
+@example(  # found by hypothesis: a 0.45 deg turn planned by the speed limit alone took 0.1 s at 4 rad/s^2
+    gait=GaitConfig(pattern="tripod", cycle_time=2.0, duty_factor=0.5625, step_height=0.125, stride=0.25),
+    dx=0.0,
+    dy=0.0,
+    dyaw=0.0078125,
+)
 def test_walk_plans_hold_every_property(robot, gait, dx, dy, dyaw, assert_c2, sample_plan) -> None:
     planner = MotionPlanner(robot, PlannerConfig(gait=gait))
     start = planner.standing_start(0.0, 1.0, -0.5, 0.3)
