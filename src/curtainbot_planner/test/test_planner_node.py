@@ -242,10 +242,14 @@ def test_install_panel_runs_its_phases_and_docks(graph) -> None:
     assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
     assert response.result.final_position_error <= 0.003
     assert response.result.final_orientation_error <= math.radians(0.5)
-    phases = [f.phase for f in feedback]
-    seen = [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
-    assert seen == ["pick", "lift", "approach", "align", "dock", "release", "retract"]
+    assert _phase_sequence(feedback) == ["pick", "lift", "approach", "align", "dock", "release", "retract"]
     assert max(f.position_error for f in feedback if f.phase == "dock") < 0.005  # tracked while docking
+
+
+def _phase_sequence(feedback: list) -> list[str]:
+    """The phases a goal's feedback went through, in order, each once per visit."""
+    phases = [f.phase for f in feedback]
+    return [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
 
 
 def stamp_of(message) -> float:
@@ -275,9 +279,7 @@ def test_install_panel_adjusts_the_angle_while_walking_along_the_facade(graph) -
     assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
     assert response.result.final_position_error <= 0.003
     assert response.result.final_orientation_error <= math.radians(0.5)
-    phases = [f.phase for f in feedback]
-    seen = [p for i, p in enumerate(phases) if p and (i == 0 or phases[i - 1] != p)]
-    assert seen == ["pick", "lift", "approach", "adjust", "align", "dock", "release", "retract"]
+    assert _phase_sequence(feedback) == ["pick", "lift", "approach", "adjust", "align", "dock", "release", "retract"]
     adjusting = [m for m in machine.ee_targets if m.phase == "adjust"]
     first, last = (pose_from_message(m.pose)[1] for m in (adjusting[0], adjusting[-1]))
     assert math.degrees(angle_between(first, last)) == pytest.approx(10.0, abs=0.05)  # the commanded change

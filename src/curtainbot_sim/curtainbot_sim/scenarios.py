@@ -15,6 +15,7 @@ import yaml
 
 from curtainbot_sim.exceptions import SimConfigError
 from curtainbot_sim.scene import MountKind
+from curtainbot_sim.sim_config import read_yaml
 
 ACTIONS = ("install_panel", "turn_in_place", "stand")
 
@@ -112,12 +113,7 @@ def parse_scenarios(raw: dict[str, Any]) -> dict[str, Scenario]:
 
 
 def load_scenarios(path: str | Path) -> dict[str, Scenario]:
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as error:
-        raise SimConfigError(f"cannot read {path}: {error}") from error
-    return parse_scenarios(raw)
+    return parse_scenarios(read_yaml(path))
 
 
 def config_file(name: str, package: str) -> Path:

@@ -138,10 +138,14 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
     return config
 
 
-def load_sim_config(path: str | Path) -> SimConfig:
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """A config file's mapping ({} when empty); SimConfigError naming the file otherwise."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text()) or {}
+        return yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as error:
         raise SimConfigError(f"cannot read {path}: {error}") from error
-    return parse_sim_config(raw)
+
+
+def load_sim_config(path: str | Path) -> SimConfig:
+    return parse_sim_config(read_yaml(path))

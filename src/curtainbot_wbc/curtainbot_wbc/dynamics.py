@@ -167,10 +167,6 @@ class WholeBodyDynamics:
     def frame_placement(self, frame: int) -> pin.SE3:
         return self.data.oMf[frame]
 
-    def frame_velocity(self, frame: int) -> np.ndarray:
-        """Twist of a frame (linear, angular) in the world-aligned frame."""
-        return pin.getFrameVelocity(self.model, self.data, frame, LWA).vector
-
     def center_of_mass(self) -> np.ndarray:
         """Centre of mass [m] in odom (payload included), as computed by update()."""
         return self.data.com[0]

@@ -36,7 +36,7 @@ def _random_state(dynamics: WholeBodyDynamics, seed: int) -> tuple[np.ndarray, n
 def _rolling_velocity(dynamics: WholeBodyDynamics, q: np.ndarray, v: np.ndarray, leg: int) -> np.ndarray:
     """Velocity of the sphere's lowest point as a material point: v_centre + w x (-r z)."""
     dynamics.update(q, v)
-    twist = dynamics.frame_velocity(dynamics.foot_frames[leg])
+    twist = pin.getFrameVelocity(dynamics.model, dynamics.data, dynamics.foot_frames[leg], LWA).vector
     return twist[:3] + np.cross(twist[3:], [0.0, 0.0, -dynamics.robot.legs[leg].foot_radius])
 
 
