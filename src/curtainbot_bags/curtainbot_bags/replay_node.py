@@ -130,6 +130,11 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(f"played {counts or 'nothing'}; latest {stats.late * 1e3:.1f} ms behind schedule")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down under the executor (rclpy's signal handler races
+        # the wait set's creation and the taking of a message): a clean stop.
     except BagsError as error:
         print(f"replay_bag: {error}", file=sys.stderr)
         return 1

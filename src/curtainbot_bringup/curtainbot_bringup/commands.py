@@ -31,8 +31,9 @@ from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.graph import Graph, GraphProcess, ShareFile, Value
 
 # Added to every process's environment (by run_graph and by the launch files): Python nodes
-# write each line when it is printed, not when a pipe's buffer fills.
-PROCESS_ENVIRONMENT = {"PYTHONUNBUFFERED": "1"}
+# write each line when it is printed, not when a pipe's buffer fills, and a node that
+# crashes (SIGSEGV, SIGABRT ...) writes every thread's Python stack into its log first.
+PROCESS_ENVIRONMENT = {"PYTHONUNBUFFERED": "1", "PYTHONFAULTHANDLER": "1"}
 SIGINT_TIMEOUT = 5.0  # [s] after SIGINT, SIGTERM (launch's sigterm_timeout default)
 SIGTERM_TIMEOUT = 5.0  # [s] after SIGTERM, SIGKILL (launch's sigkill_timeout default)
 

@@ -5,7 +5,7 @@
 
 Exit status: 0 when the graph was stopped (SIGINT, SIGTERM or SIGHUP to run_graph) and
 every process stopped cleanly on the SIGINT it was sent; 1 when a required process exited
-(its name and status are printed) or a process needed SIGTERM / SIGKILL; 2 when the graph
+(its name and status are printed) or a process needed SIGTERM or more; 2 when the graph
 cannot be started (a missing executable or parameter file, a bad override), before any
 process starts.
 """
@@ -41,7 +41,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--log-dir", type=Path, help="also write each process's output to DIR/<process>.log")
     parser.add_argument("--sigint-timeout", type=float, default=SIGINT_TIMEOUT, help="[s] SIGINT -> SIGTERM")
-    parser.add_argument("--sigterm-timeout", type=float, default=SIGTERM_TIMEOUT, help="[s] SIGTERM -> SIGKILL")
+    parser.add_argument("--sigterm-timeout", type=float, default=SIGTERM_TIMEOUT, help="[s] SIGTERM -> SIGABRT")
     parser.add_argument("--dry-run", action="store_true", help="print the command lines and exit")
     return parser
 

@@ -10,7 +10,10 @@ this process's environment (ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE, AMENT_
 ...) plus PROCESS_ENVIRONMENT. Its output lines (stdout and stderr) are written prefixed with
 its name to `echo`, and to <log_dir>/<name>.log. A watcher thread stops the graph as soon as
 a required process exits (like launch's on_exit=Shutdown). Stopping sends SIGINT to every
-group, SIGTERM to those left after `sigint_timeout`, SIGKILL after `sigterm_timeout`.
+group, SIGTERM to those left after `sigint_timeout`, then SIGABRT after `sigterm_timeout`:
+a Python process stuck that long writes its threads' stacks into its log (faulthandler,
+PYTHONFAULTHANDLER) and aborts, so a hang at shutdown leaves its cause behind. SIGKILL
+follows for anything still left.
 """
 
 from __future__ import annotations
@@ -76,6 +79,9 @@ class ProcessExit:
         cause = f" after {self.signal_sent}" if self.signal_sent else " by itself"
         kind = "required process" if self.required else "process"
         return f"{kind} '{self.name}' (pid {self.pid}) {status}{cause}"
+
+
+ABORT_TIMEOUT = 2.0  # [s] for a stuck process to write its stacks after SIGABRT, before SIGKILL
 
 
 class _Process:
@@ -250,7 +256,7 @@ class GraphRunner:
         return {p.command.name: p.exit for p in self._processes if p.exit is not None}
 
     def stop(self) -> dict[str, int]:
-        """Stop every process (SIGINT, then SIGTERM, then SIGKILL to what is left); return
+        """Stop every process (SIGINT, then SIGTERM, SIGABRT, SIGKILL to what is left); return
         each one's exit status. Idempotent; safe from any thread."""
         with self._stop_lock:
             if not self._stopped.is_set():
@@ -258,6 +264,7 @@ class GraphRunner:
                 sequence = [
                     (signal.SIGINT, self.sigint_timeout),
                     (signal.SIGTERM, self.sigterm_timeout),
+                    (signal.SIGABRT, ABORT_TIMEOUT),
                     (signal.SIGKILL, 5.0),
                 ]
                 for step, (number, timeout) in enumerate(sequence):

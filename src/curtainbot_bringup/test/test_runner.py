@@ -105,17 +105,21 @@ time.sleep(60)
 """
 
 
-def test_a_process_that_ignores_sigint_is_terminated_with_its_children(tmp_path, monkeypatch) -> None:
-    # A package of the test's own in an ament prefix of its own: a real executable that ignores SIGINT.
+def _install_executable(tmp_path, monkeypatch, source: str) -> GraphProcess:
+    """A package of the test's own in an ament prefix of its own, with one real executable."""
     prefix = tmp_path / "prefix"
     (prefix / "share" / "ament_index" / "resource_index" / "packages").mkdir(parents=True)
     (prefix / "share" / "ament_index" / "resource_index" / "packages" / "stubborn_pkg").touch()
     executable = prefix / "lib" / "stubborn_pkg" / "stubborn"
     executable.parent.mkdir(parents=True)
-    executable.write_text(STUBBORN.format(python=sys.executable))
+    executable.write_text(source.format(python=sys.executable))
     executable.chmod(0o755)
     monkeypatch.setenv("AMENT_PREFIX_PATH", f"{prefix}:{os.environ['AMENT_PREFIX_PATH']}")
-    process = GraphProcess("stubborn", "stubborn_pkg", "stubborn", ("stubborn",))
+    return GraphProcess("stubborn", "stubborn_pkg", "stubborn", ("stubborn",))
+
+
+def test_a_process_that_ignores_sigint_is_terminated_with_its_children(tmp_path, monkeypatch) -> None:
+    process = _install_executable(tmp_path, monkeypatch, STUBBORN)
     log = tmp_path / "logs" / "stubborn.log"
     with GraphRunner(Graph("test", (process,)), log_dir=log.parent, echo=False, sigint_timeout=0.5) as runner:
         deadline = time.monotonic() + 10.0
@@ -130,3 +134,29 @@ def test_a_process_that_ignores_sigint_is_terminated_with_its_children(tmp_path,
     assert exit.signal_sent == "SIGTERM" and not exit.clean
     assert 0.5 <= took < 3.0
     assert wait_gone([child, runner.pids["stubborn"]])
+
+
+HUNG = """#!{python}
+import signal, time
+for number in (signal.SIGINT, signal.SIGTERM):  # a process stuck at shutdown
+    signal.signal(number, signal.SIG_IGN)
+def wait_for_a_lock_that_never_comes():
+    print("waiting", flush=True)
+    time.sleep(60)
+wait_for_a_lock_that_never_comes()
+"""
+
+
+def test_a_process_that_ignores_sigterm_leaves_its_stack_in_its_log(tmp_path, monkeypatch) -> None:
+    process = _install_executable(tmp_path, monkeypatch, HUNG)
+    log = tmp_path / "logs" / "stubborn.log"
+    graph = Graph("test", (process,))
+    with GraphRunner(graph, log_dir=log.parent, echo=False, sigint_timeout=0.3, sigterm_timeout=0.3) as runner:
+        deadline = time.monotonic() + 10.0
+        while "waiting" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        statuses = runner.stop()
+    assert statuses == {"stubborn": -signal.SIGABRT}
+    assert runner.exits["stubborn"].signal_sent == "SIGABRT"
+    text = log.read_text()
+    assert "Fatal Python error: Aborted" in text and "in wait_for_a_lock_that_never_comes" in text, text

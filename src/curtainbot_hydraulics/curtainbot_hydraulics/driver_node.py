@@ -256,6 +256,11 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down under the executor (rclpy's signal handler races
+        # the wait set's creation and the taking of a message): a clean stop.
     except HydraulicsError as error:
         print(f"hydraulics_driver: {error}")
         raise SystemExit(1) from error

@@ -78,6 +78,11 @@ def spin_with_driver(
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down under the executor (rclpy's signal handler races
+        # the wait set's creation and the taking of a message): a clean stop.
     except errors as error:
         print(f"{name}: {error}")
         raise SystemExit(1) from error

@@ -517,6 +517,11 @@ def main(args: list[str] | None = None) -> None:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down under the executor (rclpy's signal handler races
+        # the wait set's creation and the taking of a message): a clean stop.
     finally:
         executor.shutdown()
         node.destroy_node()

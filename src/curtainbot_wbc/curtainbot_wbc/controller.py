@@ -29,6 +29,7 @@ from curtainbot_model.cylinder_set import CylinderSet
 from curtainbot_model.model_report import standing_base_height, standing_leg_configuration
 from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
+from curtainbot_wbc.desired_state import integrate_desired, project_stance_legs
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
 from curtainbot_wbc.exceptions import InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, StackedLevels, TaskLevel
@@ -42,28 +43,6 @@ from curtainbot_wbc.tasks import (
     fill_frame_task,
     fill_posture_task,
 )
-
-
-@numba.njit(cache=True)
-def integrate_desired(
-    desired_q: np.ndarray,
-    desired_v: np.ndarray,
-    joint_q: np.ndarray,
-    joint_v: np.ndarray,
-    joint_vdot: np.ndarray,
-    dt: float,
-    leak: float,
-    lower: np.ndarray,
-    upper: np.ndarray,
-) -> None:
-    """One period of the desired joint state, in place: from the last desired state leaked
-    towards the measured one, v += vdot dt and q += v dt + vdot dt^2 / 2 inside [lower,
-    upper] (a kernel: as numpy expressions this was 20 us a cycle)."""
-    for i in range(desired_q.size):
-        base_v = (1.0 - leak) * desired_v[i] + leak * joint_v[i]
-        base_q = (1.0 - leak) * desired_q[i] + leak * joint_q[i]
-        desired_v[i] = base_v + joint_vdot[i] * dt
-        desired_q[i] = min(max(base_q + base_v * dt + 0.5 * dt * dt * joint_vdot[i], lower[i]), upper[i])
 
 
 @numba.njit(cache=True)
@@ -130,6 +109,12 @@ class _Layout:
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
         self.foot_positions = np.zeros((nc, 3))  # stance feet's sphere centres [m], odom
+        # Each stance leg's joints (canonical order) and their columns in the Jacobians.
+        names = controller.robot.joint_names
+        self.stance_joints = np.array(
+            [[names.index(name) for name in controller.robot.legs[leg].joint_names] for leg in stance], dtype=np.int64
+        ).reshape(nc, 3)
+        self.stance_columns = np.ascontiguousarray(dyn.v_index[self.stance_joints])
         # Each stance foot's 3 rows, as views made once (slicing per cycle costs ~1 us a foot).
         self.contact_rows = tuple(
             (self.contact_jacobian[3 * k : 3 * k + 3], self.contact_drift[3 * k : 3 * k + 3]) for k in range(nc)
@@ -220,6 +205,9 @@ class WholeBodyController:
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
         self._desired_v: np.ndarray | None = None
+        count = len(robot.joints)
+        self._zeros = np.zeros(count)  # the stance velocities' reference: contacts at rest
+        self._unbounded_low, self._unbounded_high = np.full(count, -np.inf), np.full(count, np.inf)
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -358,7 +346,7 @@ class WholeBodyController:
         if not all_finite(x, torques):
             raise SolverError("non-finite solution", levels[-1].priority, "non-finite")
         joint_vdot = vdot[actuated]
-        desired_q, desired_v = self._integrate(joint_q, joint_v, joint_vdot)
+        desired_q, desired_v = self._integrate(layout, joint_q, joint_v, joint_vdot)
         return WbcCommand(
             joint_positions=desired_q,
             joint_velocities=desired_v,
@@ -373,17 +361,23 @@ class WholeBodyController:
         )
 
     def _integrate(
-        self, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray
+        self, layout: _Layout, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Desired joint state for the hydraulic position loops: integrated from the last
-        desired state, leaking towards the measured one so that it cannot drift away."""
+        """Desired joint state for the hydraulic position loops (see desired_state):
+        integrated from the last desired state, leaking towards the measured one, with the
+        stance legs' set-points made consistent with one base motion over fixed contacts."""
         if self._desired_q is None or self._desired_v is None:
             self._desired_q, self._desired_v = joint_q.copy(), joint_v.copy()
+        desired_q, desired_v, jc = self._desired_q, self._desired_v, layout.contact_jacobian
         integrate_desired(
-            self._desired_q, self._desired_v, joint_q, joint_v, joint_vdot,
+            desired_q, desired_v, joint_q, joint_v, joint_vdot,
             self.config.period, self.config.integration_leak, self.joint_lower, self.joint_upper,
         )  # fmt: skip
-        return self._desired_q.copy(), self._desired_v.copy()
+        joints, columns = layout.stance_joints, layout.stance_columns
+        # (A leg at a singularity leaves the integrated set-points as they are.)
+        project_stance_legs(desired_q, joint_q, jc, joints, columns, self.joint_lower, self.joint_upper)
+        project_stance_legs(desired_v, self._zeros, jc, joints, columns, self._unbounded_low, self._unbounded_high)
+        return desired_q.copy(), desired_v.copy()
 
     def seed_desired_state(self, joint_positions: np.ndarray, joint_velocities: np.ndarray) -> None:
         """Continue the desired-state integration from a known desired state [rad, rad/s], as

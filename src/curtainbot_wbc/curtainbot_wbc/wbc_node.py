@@ -129,7 +129,8 @@ def main(args: list[str] | None = None) -> int:
     except RuntimeError:
         if rclpy.ok():
             raise
-        # SIGINT shut the context down while a message was being taken: a clean stop.
+        # SIGINT shut the context down under the executor (rclpy's signal handler races
+        # the wait set's creation and the taking of a message): a clean stop.
     finally:
         if node is not None:
             node.destroy_node()

@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 
+from curtainbot_wbc.desired_state import project_stance_legs
 from curtainbot_wbc.dynamics import RobotState
 
 
@@ -73,9 +74,15 @@ def test_construction_leaves_no_command_behind(make_controller, standing_state, 
     command = controller.step(state, rest_targets(controller, state, 0.0))
     assert not command.fallback_active
     dt, q, v, a = controller.config.period, state.joint_positions, state.joint_velocities, command.joint_accelerations
-    expected = np.clip(q + v * dt + 0.5 * dt * dt * a, controller.joint_lower, controller.joint_upper)
-    np.testing.assert_allclose(command.joint_positions, expected, rtol=0.0, atol=1e-12)
-    np.testing.assert_allclose(command.joint_velocities, v + a * dt, rtol=0.0, atol=1e-12)
+    low, high = controller.joint_lower, controller.joint_upper
+    expected_q, expected_v = np.clip(q + v * dt + 0.5 * dt * dt * a, low, high), v + a * dt
+    # ... with the stance legs then made consistent (test_desired_state checks that step).
+    layout = controller._layout(tuple(range(6)))
+    args = (layout.contact_jacobian, layout.stance_joints, layout.stance_columns)
+    assert project_stance_legs(expected_q, q, *args, low, high)
+    assert project_stance_legs(expected_v, np.zeros(24), *args, np.full(24, -np.inf), np.full(24, np.inf))
+    np.testing.assert_allclose(command.joint_positions, expected_q, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(command.joint_velocities, expected_v, rtol=0.0, atol=1e-12)
 
 
 def test_orientations_are_checked(make_controller, standing_state, rest_targets) -> None:

@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from curtainbot_wbc.config import TaskGains
-from curtainbot_wbc.controller import integrate_desired, orthonormality_error
+from curtainbot_wbc.controller import orthonormality_error
+from curtainbot_wbc.desired_state import integrate_desired
 from curtainbot_wbc.dynamics import symmetric_from_upper
 from curtainbot_wbc.hierarchical_qp import (
     StackedLevels,
