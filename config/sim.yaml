@@ -7,7 +7,7 @@ physics:
   integrator: implicitfast     # joint damping and the stiff contacts integrated implicitly
   ground_friction: 0.8         # [-] steel foot pad on concrete (the WBC plans with mu 0.6)
   contact_solref: [0.01, 1.0]  # [s, -] contact time constant and damping ratio (stiff ground)
-  noslip_iterations: 0         # [-] MuJoCo's no-slip pass (0: off). Off, the soft friction constraint lets a stance foot creep under tangential load (10-12 mm per stance in the 360 deg turn, ~20 mm walking with the panel); 10 makes friction hard (turn: 0.1 mm), but then the stance legs' position servos fight through the ground while walking with the panel (stick-slip up to 57 mm, dock RMS 14 mm): see the issue notes
+  noslip_iterations: 0         # [-] MuJoCo's no-slip pass (0: off). Off, the soft friction constraint lets a stance foot creep a little under tangential load (4.6 mm per stance in the 360 deg turn, ~9.5 mm walking with the panel); 10 makes friction hard (turn: 0.1 mm), but then walking with the panel misses its bounds (dock RMS 16 mm, stick-slip): the stiff position-controlled stance legs need compliant ground, see the root README's Status
   joint_damping: 200.0         # [N m s/rad] seal and linkage friction of every hydraulic joint
   joint_armature: 0.5          # [kg m^2] rotor-like inertia of cylinder and oil column per joint
 
