@@ -106,6 +106,7 @@ class _Layout:
         self.stance = stance
         self.swing = tuple(i for i in range(len(controller.robot.legs)) if i not in stance)
         self.n = n = nv + 3 * nc
+        self.stance_legs = np.array(stance, dtype=np.int64)
         self.contact_jacobian = np.zeros((3 * nc, nv))
         self.contact_drift = np.zeros(3 * nc)
         self.foot_positions = np.zeros((nc, 3))  # stance feet's sphere centres [m], odom
@@ -115,10 +116,6 @@ class _Layout:
             [[names.index(name) for name in controller.robot.legs[leg].joint_names] for leg in stance], dtype=np.int64
         ).reshape(nc, 3)
         self.stance_columns = np.ascontiguousarray(dyn.v_index[self.stance_joints])
-        # Each stance foot's 3 rows, as views made once (slicing per cycle costs ~1 us a foot).
-        self.contact_rows = tuple(
-            (self.contact_jacobian[3 * k : 3 * k + 3], self.contact_drift[3 * k : 3 * k + 3]) for k in range(nc)
-        )
         # Equality rows: stance feet (3 per foot), then the floating-base dynamics (6). In
         # that order the Householder QR of level 1 skips the contact rows' zero force columns.
         self.equalities = np.zeros((6 + 3 * nc, n))
@@ -307,10 +304,7 @@ class WholeBodyController:
         nv, actuated, f0 = dyn.nv, dyn.v_index, self.force_scale
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift, feet = layout.contact_jacobian, layout.contact_drift, layout.foot_positions
-        placements = dyn.data.oMf
-        for k, (leg, (jacobian_rows, drift_rows)) in enumerate(zip(layout.stance, layout.contact_rows)):
-            dyn.contact_jacobian_and_drift(leg, jacobian_rows, drift_rows)
-            feet[k] = placements[dyn.foot_frames[leg]].translation
+        dyn.contact_rows(layout.stance_legs, jc, drift, feet)
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
         torque_matrix, torque_vector = layout.blocks["torque"]
@@ -327,13 +321,15 @@ class WholeBodyController:
         blocks, tasks = layout.blocks, cfg.tasks
         errors = [
             fill_frame_task(
-                *blocks["end_effector"], dyn, dyn.ee_frame, targets.end_effector, tasks["end_effector"], "end_effector"
+                *blocks["end_effector"], dyn.frame(dyn.ee_frame), v, targets.end_effector, tasks["end_effector"],
+                "end_effector",
             ),
-            fill_frame_task(*blocks["trunk"], dyn, dyn.base_frame, targets.trunk, tasks["trunk"], "trunk"),
-        ]
+            fill_frame_task(*blocks["trunk"], dyn.frame(dyn.base_frame), v, targets.trunk, tasks["trunk"], "trunk"),
+        ]  # fmt: skip
         swing_error = 0.0
         for leg, (matrix, vector) in zip(layout.swing, layout.swing_rows):
-            error = fill_foot_task(matrix, vector, dyn, dyn.foot_frames[leg], targets.feet[leg], tasks["swing_feet"])
+            foot = dyn.frame(dyn.foot_frames[leg])
+            error = fill_foot_task(matrix, vector, foot, v, targets.feet[leg], tasks["swing_feet"])
             swing_error = max(swing_error, error)
         errors.append(TaskError("swing_feet", swing_error, 0.0))
         errors.append(

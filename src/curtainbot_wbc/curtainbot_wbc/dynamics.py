@@ -1,8 +1,9 @@
 """Floating-base dynamics of the robot from Pinocchio, computed once per cycle.
 
-One `update(q, v)` runs computeAllTerms (mass matrix, nonlinear effects, joint Jacobians,
-centre of mass, and the joints' accelerations at zero vdot: the drift terms) and frame
-placements; every frame Jacobian and drift after that is a cheap read.
+One `update(q, v)` runs computeAllTerms (mass matrix, nonlinear effects, joint Jacobians
+and their time variation, centre of mass) and frame placements, then the frame kernel
+(curtainbot_wbc.frame_kinematics) for the frames the cycle reads: their placements,
+Jacobians and drifts after that are array reads.
 The panel is a variable payload rigidly attached to ee_link.
 """
 
@@ -16,25 +17,38 @@ import pinocchio as pin
 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.urdf_generator import build_urdf
-
-LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+from curtainbot_wbc.frame_kinematics import FrameKinematics, FrameView
 
 
 @numba.njit(cache=True)
-def rolling_contact(
-    frame_jacobian: np.ndarray, acceleration: np.ndarray, radius: float, jacobian: np.ndarray, drift: np.ndarray
+def rolling_contacts(
+    placements: np.ndarray,
+    frame_jacobians: np.ndarray,
+    drifts: np.ndarray,
+    legs: np.ndarray,
+    radii: np.ndarray,
+    jacobian: np.ndarray,
+    drift: np.ndarray,
+    centres: np.ndarray,
 ) -> None:
-    """Jacobian and drift of the point at d = -r z (world) from its sphere centre's 6-row
+    """For each leg in `legs` (its foot frame's index in the FrameKinematics arrays), the
+    Jacobian and drift of the point at d = -r z (world) from its sphere centre's 6-row
     Jacobian and classical acceleration (linear, angular): the rows of v + w x d and
-    a + wdot x d, written into `jacobian` (3 x nv) and `drift`. A kernel: as numpy row
-    operations the six feet cost some 50 us a cycle."""
-    for c in range(frame_jacobian.shape[1]):
-        jacobian[0, c] = frame_jacobian[0, c] - radius * frame_jacobian[4, c]
-        jacobian[1, c] = frame_jacobian[1, c] + radius * frame_jacobian[3, c]
-        jacobian[2, c] = frame_jacobian[2, c]
-    drift[0] = acceleration[0] - radius * acceleration[4]
-    drift[1] = acceleration[1] + radius * acceleration[3]
-    drift[2] = acceleration[2]
+    a + wdot x d, 3 rows per leg in `jacobian` (3 k x nv) and `drift`; and the centre's
+    position in row k of `centres`. A kernel: as numpy row operations the six feet cost
+    some 50 us a cycle."""
+    for k in range(legs.size):
+        leg, row = legs[k], 3 * k
+        radius = radii[leg]
+        for c in range(frame_jacobians.shape[2]):
+            jacobian[row, c] = frame_jacobians[leg, 0, c] - radius * frame_jacobians[leg, 4, c]
+            jacobian[row + 1, c] = frame_jacobians[leg, 1, c] + radius * frame_jacobians[leg, 3, c]
+            jacobian[row + 2, c] = frame_jacobians[leg, 2, c]
+        drift[row] = drifts[leg, 0] - radius * drifts[leg, 4]
+        drift[row + 1] = drifts[leg, 1] + radius * drifts[leg, 3]
+        drift[row + 2] = drifts[leg, 2]
+        for axis in range(3):
+            centres[k, axis] = placements[leg, 3, axis]
 
 
 @numba.njit(cache=True)
@@ -85,9 +99,12 @@ class WholeBodyDynamics:
         self.q_index = np.array([self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names])
         self.v_index = np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in self.joint_names])
         self.foot_frames = tuple(self.model.getFrameId(leg.foot_frame) for leg in robot.legs)
-        self.foot_radii = tuple(leg.foot_radius for leg in robot.legs)
+        self.foot_radii = np.array([leg.foot_radius for leg in robot.legs])
         self.base_frame = self.model.getFrameId("base_link")
         self.ee_frame = self.model.getFrameId("ee_link")
+        # The feet first: a leg's index is its foot frame's index in the kernel's arrays.
+        self.kinematics = FrameKinematics(self.model, (*self.foot_frames, self.base_frame, self.ee_frame))
+        self._frame_views = dict(zip((*self.foot_frames, self.base_frame, self.ee_frame), self.kinematics.views))
         ee = self.model.frames[self.ee_frame]
         self._ee_joint = ee.parentJoint
         self._ee_joint_inertia = self.model.inertias[self._ee_joint].copy()
@@ -125,10 +142,11 @@ class WholeBodyDynamics:
         take frame twists as J v)."""
         if v is not self.v:
             self.v[:] = v
-        # computeAllTerms' forward pass also leaves the joints' accelerations at zero vdot
-        # in data.a (the drifts): no forwardKinematics(q, v, 0) pass (tested).
+        # computeAllTerms' forward pass also leaves the joint Jacobians' time variation in
+        # data.dJ (the drifts are dJ v): no forwardKinematics(q, v, 0) pass (tested).
         pin.computeAllTerms(self.model, self.data, q, v)
         pin.updateFramePlacements(self.model, self.data)
+        self.kinematics.update(q, v, self.data)
         symmetric_from_upper(self.data.M, self.mass_matrix)
 
     @property
@@ -136,33 +154,23 @@ class WholeBodyDynamics:
         """Coriolis, centrifugal and gravity terms h(q, v) [N, N m]."""
         return self.data.nle
 
-    def frame_jacobian(self, frame: int) -> np.ndarray:
-        """6 x nv Jacobian of a frame, linear rows first, in the world-aligned frame."""
-        return pin.getFrameJacobian(self.model, self.data, frame, LWA)
+    def frame(self, frame: int) -> FrameView:
+        """Placement, Jacobian and drift of a foot, base_link or ee_link at the last update
+        (views the next update rewrites)."""
+        return self._frame_views[frame]
 
-    def frame_drift(self, frame: int) -> np.ndarray:
-        """Jdot v of a frame (classical acceleration at zero joint acceleration), 6-vector."""
-        return pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector
-
-    def contact_jacobian_and_drift(
-        self, leg: int, jacobian: np.ndarray | None = None, drift: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Jacobian (3 x nv) and drift of a stance foot's ground contact: the point of its sphere
-        one radius below the centre (flat ground). Holding that point still lets the sphere
-        roll as its tibia turns; holding the centre instead slides the foot by radius x angle.
-        The drift is the rolling contact's: d/dt (v_centre + w x d) with d = -r z fixed in
-        the world, a_centre + wdot x d. Written into `jacobian` and `drift` when given."""
-        frame = self.foot_frames[leg]
-        if jacobian is None or drift is None:
-            jacobian, drift = np.empty((3, self.nv)), np.empty(3)
-        rolling_contact(
-            pin.getFrameJacobian(self.model, self.data, frame, LWA),
-            pin.getFrameClassicalAcceleration(self.model, self.data, frame, LWA).vector,
-            self.foot_radii[leg],
-            jacobian,
-            drift,
-        )
-        return jacobian, drift
+    def contact_rows(self, legs: np.ndarray, jacobian: np.ndarray, drift: np.ndarray, centres: np.ndarray) -> None:
+        """Jacobian (3 rows per leg, nv columns) and drift of each stance foot's ground contact
+        in `legs`, and its sphere centre [m] (a row per leg), written into the arrays: the
+        point of the sphere one radius below the centre (flat ground). Holding that point
+        still lets the sphere roll as its tibia turns; holding the centre instead slides the
+        foot by radius x angle. The drift is the rolling contact's: d/dt (v_centre + w x d)
+        with d = -r z fixed in the world, a_centre + wdot x d."""
+        kinematics = self.kinematics
+        rolling_contacts(
+            kinematics.placements, kinematics.jacobians, kinematics.drifts, legs, self.foot_radii,
+            jacobian, drift, centres,
+        )  # fmt: skip
 
     def frame_placement(self, frame: int) -> pin.SE3:
         return self.data.oMf[frame]

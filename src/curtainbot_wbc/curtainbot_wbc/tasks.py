@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from curtainbot_wbc.config import TaskGains
-from curtainbot_wbc.dynamics import WholeBodyDynamics
+from curtainbot_wbc.frame_kinematics import FrameView
 
 
 @dataclass
@@ -102,19 +102,18 @@ def fill_motion_rows(
 def fill_frame_task(
     matrix: np.ndarray,
     vector: np.ndarray,
-    dynamics: WholeBodyDynamics,
-    frame: int,
+    frame: FrameView,
+    velocity: np.ndarray,
     target: FrameTarget,
     gains: TaskGains,
     name: str,
 ) -> TaskError:
-    """6-D pose task on one frame into a 6-row block."""
-    placement = dynamics.frame_placement(frame)
-    angular_error = pin.log3(target.rotation @ placement.rotation.T)
+    """6-D pose task on one frame into a 6-row block; `velocity` is the generalized v."""
+    angular_error = pin.log3(target.rotation @ frame.rotation.T)
     linear, angular = fill_motion_rows(
-        matrix, vector, dynamics.frame_jacobian(frame), dynamics.v, dynamics.frame_drift(frame),
-        target.position, placement.translation, angular_error, target.linear_velocity, target.angular_velocity,
-        target.linear_acceleration, target.angular_acceleration, gains.kp, gains.kd, math.sqrt(gains.weight),
+        matrix, vector, frame.jacobian, velocity, frame.drift, target.position, frame.position, angular_error,
+        target.linear_velocity, target.angular_velocity, target.linear_acceleration, target.angular_acceleration,
+        gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
     return TaskError(name, linear, angular)
 
@@ -122,16 +121,15 @@ def fill_frame_task(
 def fill_foot_task(
     matrix: np.ndarray,
     vector: np.ndarray,
-    dynamics: WholeBodyDynamics,
-    frame: int,
+    frame: FrameView,
+    velocity: np.ndarray,
     target: FootTarget,
     gains: TaskGains,
 ) -> float:
-    """3-D position task of one swing foot into a 3-row block; returns the error [m]."""
+    """3-D position task of one swing foot (its frame) into a 3-row block; returns the error [m]."""
     linear, _ = fill_motion_rows(
-        matrix, vector, dynamics.frame_jacobian(frame), dynamics.v, dynamics.frame_drift(frame),
-        target.position, dynamics.frame_placement(frame).translation, _NO_ANGULAR, target.velocity, _NO_ANGULAR,
-        target.acceleration, _NO_ANGULAR, gains.kp, gains.kd, math.sqrt(gains.weight),
+        matrix, vector, frame.jacobian, velocity, frame.drift, target.position, frame.position, _NO_ANGULAR,
+        target.velocity, _NO_ANGULAR, target.acceleration, _NO_ANGULAR, gains.kp, gains.kd, math.sqrt(gains.weight),
     )  # fmt: skip
     return linear
 

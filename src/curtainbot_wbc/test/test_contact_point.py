@@ -40,21 +40,29 @@ def _rolling_velocity(dynamics: WholeBodyDynamics, q: np.ndarray, v: np.ndarray,
     return twist[:3] + np.cross(twist[3:], [0.0, 0.0, -dynamics.robot.legs[leg].foot_radius])
 
 
+def _contact_rows(dynamics: WholeBodyDynamics, legs: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    jacobian, drift, centres = np.zeros((3 * len(legs), dynamics.nv)), np.zeros(3 * len(legs)), np.zeros((len(legs), 3))
+    dynamics.contact_rows(np.array(legs, dtype=np.int64), jacobian, drift, centres)
+    return jacobian, drift, centres
+
+
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), leg=st.integers(0, 5))
-def test_contact_jacobian_is_the_material_contact_points(dynamics, seed: int, leg: int) -> None:
+@given(seed=st.integers(0, 2**32 - 1), legs=st.lists(st.integers(0, 5), min_size=1, max_size=6, unique=True))
+def test_contact_jacobian_is_the_material_contact_points(dynamics, seed: int, legs: list[int]) -> None:
+    """Each leg's three rows in `legs`' order, and its sphere centre."""
     q, v = _random_state(dynamics, seed)
     dynamics.update(q, v)
-    jacobian, _ = dynamics.contact_jacobian_and_drift(leg)
+    jacobian, _, centres = _contact_rows(dynamics, legs)
     model, data, contacts = contact_point_model(dynamics, q)
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
-    reference = pin.getFrameJacobian(model, data, contacts[leg], LWA)[:3]
-    np.testing.assert_allclose(jacobian, reference, atol=1e-12)
-    # The frame sits one radius straight below the centre.
-    radius = dynamics.robot.legs[leg].foot_radius
-    below = dynamics.frame_placement(dynamics.foot_frames[leg]).translation - [0.0, 0.0, radius]
-    np.testing.assert_allclose(data.oMf[contacts[leg]].translation, below, atol=1e-12)
+    for k, leg in enumerate(legs):
+        reference = pin.getFrameJacobian(model, data, contacts[leg], LWA)[:3]
+        np.testing.assert_allclose(jacobian[3 * k : 3 * k + 3], reference, atol=1e-12)
+        # The frame sits one radius straight below the centre.
+        radius = dynamics.robot.legs[leg].foot_radius
+        np.testing.assert_allclose(centres[k], data.oMf[dynamics.foot_frames[leg]].translation, atol=1e-12)
+        np.testing.assert_allclose(data.oMf[contacts[leg]].translation, centres[k] - [0.0, 0.0, radius], atol=1e-12)
 
 
 @settings(max_examples=25, deadline=None)
@@ -63,24 +71,8 @@ def test_contact_drift_is_the_rolling_contacts_acceleration(dynamics, seed: int,
     """J vdot + drift = d/dt (contact velocity): at vdot = 0, a central difference along v."""
     q, v = _random_state(dynamics, seed)
     dynamics.update(q, v)
-    _, drift = dynamics.contact_jacobian_and_drift(leg)
-    drift = drift.copy()
+    _, drift, _ = _contact_rows(dynamics, [leg])
     h = 1e-6
     ahead = _rolling_velocity(dynamics, pin.integrate(dynamics.model, q, v * h), v, leg)
     behind = _rolling_velocity(dynamics, pin.integrate(dynamics.model, q, -v * h), v, leg)
     np.testing.assert_allclose(drift, (ahead - behind) / (2.0 * h), atol=1e-5 * (1.0 + np.abs(drift).max()))
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_update_leaves_the_drifts_of_a_zero_acceleration_pass(dynamics: WholeBodyDynamics, seed: int) -> None:
-    """update() relies on computeAllTerms leaving data.a at zero vdot: every frame's drift
-    equals the one after an explicit forwardKinematics(q, v, 0) on fresh data."""
-    q, v = _random_state(dynamics, seed)
-    dynamics.update(q, v)
-    data = dynamics.model.createData()
-    pin.forwardKinematics(dynamics.model, data, q, v, np.zeros(dynamics.nv))
-    pin.updateFramePlacements(dynamics.model, data)
-    for frame in (*dynamics.foot_frames, dynamics.base_frame, dynamics.ee_frame):
-        expected = pin.getFrameClassicalAcceleration(dynamics.model, data, frame, LWA).vector
-        np.testing.assert_allclose(dynamics.frame_drift(frame), expected, rtol=1e-12, atol=1e-12)
-        assert np.abs(expected).max() > 1e-3  # v != 0: a drift the test can tell apart from zero

@@ -34,6 +34,14 @@ class Problem:
     columns: np.ndarray  # and their Jacobian columns
 
 
+def _contact_jacobian(dynamics: WholeBodyDynamics, stance: tuple[int, ...]) -> np.ndarray:
+    """The stance feet's contact rows (3 per foot) at the last update."""
+    jacobian = np.zeros((3 * len(stance), dynamics.nv))
+    drift, centres = np.zeros(3 * len(stance)), np.zeros((len(stance), 3))
+    dynamics.contact_rows(np.array(stance, dtype=np.int64), jacobian, drift, centres)
+    return jacobian
+
+
 def _problem(dynamics: WholeBodyDynamics, stance: tuple[int, ...], seed: int) -> Problem:
     """A random configuration near standing, the contact rows of its stance feet."""
     rng = np.random.default_rng(seed)
@@ -45,7 +53,7 @@ def _problem(dynamics: WholeBodyDynamics, stance: tuple[int, ...], seed: int) ->
     state = RobotState(rng.uniform(-1.0, 1.0, 3), quaternion, np.zeros(3), np.zeros(3), joint_q, np.zeros(joint_q.size))
     q, v = dynamics.configuration(state)
     dynamics.update(q, v)
-    jacobian = np.vstack([dynamics.contact_jacobian_and_drift(leg)[0] for leg in stance])
+    jacobian = _contact_jacobian(dynamics, stance)
     return Problem(q, joint_q, jacobian, joints, dynamics.v_index[joints])
 
 
@@ -179,7 +187,7 @@ def test_controller_commands_consistent_stance_legs(
     stance = tuple(i for i in range(6) if i not in swing)
     dyn = controller.dynamics
     dyn.update(*dyn.configuration(state))
-    jacobian = np.vstack([dyn.contact_jacobian_and_drift(leg)[0] for leg in stance])
+    jacobian = _contact_jacobian(dyn, stance)
     joints = np.array([[robot.joint_names.index(n) for n in robot.legs[leg].joint_names] for leg in stance])
     positions = Problem(np.zeros(0), state.joint_positions, jacobian, joints, dyn.v_index[joints])
     velocities = dataclasses.replace(positions, joint_q=np.zeros(state.joint_positions.size))
