@@ -8,7 +8,8 @@ the world-frame joint Jacobians data.J that computeAllTerms fills, and redoes th
 algorithm's forward pass (placements, velocities, accelerations at zero vdot) from the
 model's tables, read once at construction. It composes as Pinocchio does, operation for
 operation (with this Pinocchio build, bit for bit: the controller's outputs did not
-change); the tests hold it to Pinocchio's frame algorithms within 1e-12.
+change); the tests hold it to Pinocchio's frame algorithms within 1e-12. The helpers are
+inlined into the kernel (numba IR): 1.2 us of the kernel's 9.5 were their calls.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ REVOLUTE_UNALIGNED = 3
 _ALIGNED = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _joint_placement(
     kinds: np.ndarray,
     axes: np.ndarray,
@@ -90,7 +91,7 @@ def _joint_placement(
             )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _compose(a: np.ndarray, ia: int, b: np.ndarray, ib: int, out: np.ndarray, io: int) -> None:
     """`out[io]` = a[ia] * b[ib] (placements as 4 x 3 blocks)."""
     for r in range(3):
@@ -101,7 +102,7 @@ def _compose(a: np.ndarray, ia: int, b: np.ndarray, ib: int, out: np.ndarray, io
             out[io, r, c] = a[ia, r, 0] * b[ib, 0, c] + a[ia, r, 1] * b[ib, 1, c] + a[ia, r, 2] * b[ib, 2, c]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _act_inverse(placement: np.ndarray, source: np.ndarray, row: int, start: int, out: np.ndarray) -> None:
     """`out` (6) = placement.actInv(m) for a 4 x 3 placement block and the motion m at
     source[row, start : start + 6] (linear, angular): R' (linear - p x angular), R' angular."""
@@ -115,7 +116,7 @@ def _act_inverse(placement: np.ndarray, source: np.ndarray, row: int, start: int
         out[3 + r] = placement[0, r] * wx + placement[1, r] * wy + placement[2, r] * wz
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _add_joint_velocity(
     kinds: np.ndarray, axes: np.ndarray, indices: np.ndarray, v: np.ndarray, i: int, motions: np.ndarray
 ) -> None:

@@ -334,7 +334,7 @@ class HierarchicalQp:
         if not ok:
             raise SolverError("level 1 is singular: dependent contact or dynamics rows", 1, "singular")
         inequalities = constraints.inequalities
-        current = inequalities @ x
+        current = inequalities.dot(x)  # the same gemv as @, without matmul's ufunc overhead
         lower = constraints.lower - FEASIBILITY  # tolerance: x sits on its active bounds
         upper = constraints.upper + FEASIBILITY
         if not levels:

@@ -109,7 +109,7 @@ def fill_frame_task(
     name: str,
 ) -> TaskError:
     """6-D pose task on one frame into a 6-row block; `velocity` is the generalized v."""
-    angular_error = pin.log3(target.rotation @ frame.rotation.T)
+    angular_error = pin.log3(target.rotation.dot(frame.rotation.T))  # the same gemm as @, 1 us less
     linear, angular = fill_motion_rows(
         matrix, vector, frame.jacobian, velocity, frame.drift, target.position, frame.position, angular_error,
         target.linear_velocity, target.angular_velocity, target.linear_acceleration, target.angular_acceleration,
