@@ -1,9 +1,8 @@
 """Floating-base dynamics of the robot from Pinocchio, computed once per cycle.
 
-One `update(q, v)` runs computeAllTerms (mass matrix, nonlinear effects, joint Jacobians
-and their time variation, centre of mass) and frame placements, then the frame kernel
-(curtainbot_wbc.frame_kinematics) for the frames the cycle reads: their placements,
-Jacobians and drifts after that are array reads.
+One `update(q, v)` runs computeAllTerms (mass matrix, nonlinear effects, joint Jacobians,
+centre of mass), then the frame kernel (curtainbot_wbc.frame_kinematics) for the frames
+the cycle reads: their placements, Jacobians and drifts after that are array reads.
 The panel is a variable payload rigidly attached to ee_link.
 """
 
@@ -142,10 +141,9 @@ class WholeBodyDynamics:
         take frame twists as J v)."""
         if v is not self.v:
             self.v[:] = v
-        # computeAllTerms' forward pass also leaves the joint Jacobians' time variation in
-        # data.dJ (the drifts are dJ v): no forwardKinematics(q, v, 0) pass (tested).
+        # The frame kernel takes data.J and redoes the forward pass for the drifts (at zero
+        # vdot): no forwardKinematics(q, v, 0) pass, and no frame placements in data.oMf.
         pin.computeAllTerms(self.model, self.data, q, v)
-        pin.updateFramePlacements(self.model, self.data)
         self.kinematics.update(q, v, self.data)
         symmetric_from_upper(self.data.M, self.mass_matrix)
 
@@ -173,7 +171,9 @@ class WholeBodyDynamics:
         )  # fmt: skip
 
     def frame_placement(self, frame: int) -> pin.SE3:
-        return self.data.oMf[frame]
+        """Any frame's placement at the last update, as Pinocchio's SE3 (for targets and
+        tests; the cycle reads `frame`)."""
+        return pin.updateFramePlacement(self.model, self.data, frame)
 
     def center_of_mass(self) -> np.ndarray:
         """Centre of mass [m] in odom (payload included), as computed by update()."""
