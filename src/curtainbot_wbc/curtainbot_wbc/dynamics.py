@@ -93,6 +93,10 @@ class WholeBodyDynamics:
         self.robot = robot
         self.model = pin.buildModelFromXML(build_urdf(robot), pin.JointModelFreeFlyer())
         self.data = self.model.createData()
+        # Views of the data's arrays, read once: Pinocchio's algorithms write them in place,
+        # and each read through its bindings costs 0.5-1.6 us (more within the cycle).
+        self._joint_jacobians, self._mass_upper, self._nle = self.data.J, self.data.M, self.data.nle
+        self._com = self.data.com[0]
         self.nv = self.model.nv
         self.joint_names = robot.joint_names
         self.q_index = np.array([self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names])
@@ -144,13 +148,13 @@ class WholeBodyDynamics:
         # The frame kernel takes data.J and redoes the forward pass for the drifts (at zero
         # vdot): no forwardKinematics(q, v, 0) pass, and no frame placements in data.oMf.
         pin.computeAllTerms(self.model, self.data, q, v)
-        self.kinematics.update(q, v, self.data)
-        symmetric_from_upper(self.data.M, self.mass_matrix)
+        self.kinematics.update(q, v, self._joint_jacobians)
+        symmetric_from_upper(self._mass_upper, self.mass_matrix)
 
     @property
     def nonlinear_effects(self) -> np.ndarray:
         """Coriolis, centrifugal and gravity terms h(q, v) [N, N m]."""
-        return self.data.nle
+        return self._nle
 
     def frame(self, frame: int) -> FrameView:
         """Placement, Jacobian and drift of a foot, base_link or ee_link at the last update
@@ -177,4 +181,4 @@ class WholeBodyDynamics:
 
     def center_of_mass(self) -> np.ndarray:
         """Centre of mass [m] in odom (payload included), as computed by update()."""
-        return self.data.com[0]
+        return self._com

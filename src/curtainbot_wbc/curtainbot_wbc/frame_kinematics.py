@@ -277,10 +277,11 @@ class FrameKinematics:
             for f in range(len(frames))
         )
 
-    def update(self, q: np.ndarray, v: np.ndarray, data: pin.Data) -> None:
-        """The frames at (q, v); `data` after a joint-Jacobian pass at q (its J)."""
+    def update(self, q: np.ndarray, v: np.ndarray, joint_jacobians: np.ndarray) -> None:
+        """The frames at (q, v); `joint_jacobians` is Pinocchio's data.J after a joint
+        Jacobian pass at q (computeAllTerms, computeJointJacobians)."""
         frame_kinematics(
-            q, v, data.J, self._parents, self._kinds, self._axes, self._indices, self._joint_placements,
+            q, v, joint_jacobians, self._parents, self._kinds, self._axes, self._indices, self._joint_placements,
             self._frame_joints, self._frame_placements, self._supports, self._joints, self._motions,
             self.placements, self.jacobians, self.drifts,
         )  # fmt: skip

@@ -39,9 +39,10 @@ def dynamics(robot) -> WholeBodyDynamics:
 
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1))
-def test_the_robots_frames_after_update_are_pinocchios(dynamics: WholeBodyDynamics, seed: int) -> None:
-    """Through update() (the kernel reads computeAllTerms' data.J): every foot, base_link
-    and ee_link, the base anywhere and tilted, joints inside their limits."""
+def test_the_robots_terms_after_update_are_pinocchios(dynamics: WholeBodyDynamics, seed: int) -> None:
+    """Through update() (the kernel reads computeAllTerms' data.J; the mass matrix,
+    nonlinear effects and centre of mass are views read once): every foot, base_link and
+    ee_link, the base anywhere and tilted, joints inside their limits."""
     rng = np.random.default_rng(seed)
     model = dynamics.model
     q = pin.neutral(model)
@@ -52,6 +53,13 @@ def test_the_robots_frames_after_update_are_pinocchios(dynamics: WholeBodyDynami
     dynamics.update(q, v)
     for frame in (*dynamics.foot_frames, dynamics.base_frame, dynamics.ee_frame):
         _check_against_pinocchio(model, frame, dynamics.frame(frame), q, v)
+    data = model.createData()
+    upper = pin.crba(model, data, q)
+    np.testing.assert_allclose(dynamics.mass_matrix, np.triu(upper) + np.triu(upper, 1).T, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        dynamics.nonlinear_effects, pin.nonLinearEffects(model, data, q, v), rtol=1e-12, atol=1e-10
+    )
+    np.testing.assert_allclose(dynamics.center_of_mass(), pin.centerOfMass(model, data, q), rtol=1e-14, atol=1e-14)
 
 
 def _every_joint_kind(seed: int) -> tuple[pin.Model, list[int]]:
@@ -95,7 +103,7 @@ def test_every_joint_kind_is_pinocchios(seed: int) -> None:
     kinematics = FrameKinematics(model, frames)
     data = model.createData()
     pin.computeAllTerms(model, data, q, v)
-    kinematics.update(q, v, data)
+    kinematics.update(q, v, data.J)
     for frame, view in zip(frames, kinematics.views):
         _check_against_pinocchio(model, frame, view, q, v)
         # Outside the frame's support (the other branch) its Jacobian columns are zero.
