@@ -7,7 +7,7 @@ physics:
   integrator: implicitfast     # joint damping and the stiff contacts integrated implicitly
   ground_friction: 0.8         # [-] steel foot pad on concrete (the WBC plans with mu 0.6)
   contact_solref: [0.01, 1.0]  # [s, -] contact time constant and damping ratio (stiff ground)
-  noslip_iterations: 0         # [-] MuJoCo's no-slip pass (0: off). Off, the soft friction constraint lets a stance foot creep a little under tangential load (4.6 mm per stance in the 360 deg turn, ~9.5 mm walking with the panel); 10 makes friction hard (turn: 0.1 mm), but then walking with the panel misses its bounds (dock RMS 16 mm, stick-slip): the stiff position-controlled stance legs need compliant ground, see the root README's Status
+  noslip_iterations: 10        # [-] MuJoCo's no-slip pass: Coulomb friction without the soft constraint's creep (0: off; then a stance foot creeps ~5-10 mm per stance under tangential load)
   joint_damping: 200.0         # [N m s/rad] seal and linkage friction of every hydraulic joint
   joint_armature: 0.5          # [kg m^2] rotor-like inertia of cylinder and oil column per joint
 
@@ -30,7 +30,7 @@ servo:                         # the motion controller's loops (curtainbot_hydra
   valve_bandwidth: 40.0        # [Hz]
   position_gain: 25.0          # [1/s]
   deadband: 2.0e-5             # [m] position-sensor resolution class of a magnetostrictive transducer
-  force_gain: 0.2              # [-]
+  force_gain: 1.0              # [-] spool per unit of force error / capacity (hydraulics.yaml's POSITION_FORCE_FF); 0.2 left the arm's resonance with the panel undamped on hard ground (dock RMS 10 mm)
 
 timing:
   publish_period: 0.002        # [s] /clock and base_state (the WBC's period)

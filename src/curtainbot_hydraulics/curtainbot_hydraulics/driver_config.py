@@ -42,7 +42,7 @@ class DriverConfig:
     can_log_file: str = ""  # python-can log (.blf, .asc, .log candump); empty: no log
     dbc_file: str = ""  # empty: the installed config/curtainbot.dbc
     robot_config: str = ""  # empty: the installed config/robot.yaml
-    force_mode: str = "POSITION"  # SetpointMode name used for PC_Setpoint.mode (why not FF: config/hydraulics.yaml)
+    force_mode: str = "POSITION_FORCE_FF"  # SetpointMode name used for PC_Setpoint.mode (why: config/hydraulics.yaml)
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property

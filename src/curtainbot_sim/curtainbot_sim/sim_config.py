@@ -21,7 +21,7 @@ class PhysicsConfig:
     integrator: str = "implicitfast"
     ground_friction: float = 0.8
     contact_solref: tuple[float, float] = (0.01, 1.0)
-    noslip_iterations: int = 0
+    noslip_iterations: int = 10
     joint_damping: float = 200.0
     joint_armature: float = 0.5
 
@@ -50,7 +50,7 @@ class ServoConfig:
     valve_bandwidth: float = 40.0
     position_gain: float = 25.0
     deadband: float = 2e-5
-    force_gain: float = 0.2
+    force_gain: float = 1.0
 
 
 @dataclass(frozen=True)
