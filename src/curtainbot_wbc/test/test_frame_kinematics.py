@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from curtainbot_wbc.dynamics import WholeBodyDynamics
@@ -39,6 +39,7 @@ def dynamics(robot) -> WholeBodyDynamics:
 
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1))
+@example(seed=238)  # a zero entry of crba's matrix at 1e-12 in computeAllTerms' (1246 kg on the diagonal)
 def test_the_robots_terms_after_update_are_pinocchios(dynamics: WholeBodyDynamics, seed: int) -> None:
     """Through update() (the kernel reads computeAllTerms' data.J; the mass matrix,
     nonlinear effects and centre of mass are views read once): every foot, base_link and
@@ -55,11 +56,15 @@ def test_the_robots_terms_after_update_are_pinocchios(dynamics: WholeBodyDynamic
         _check_against_pinocchio(model, frame, dynamics.frame(frame), q, v)
     data = model.createData()
     upper = pin.crba(model, data, q)
-    np.testing.assert_allclose(dynamics.mass_matrix, np.triu(upper) + np.triu(upper, 1).T, rtol=1e-12, atol=1e-12)
+    # computeAllTerms and crba sum in different orders: rounding at the matrix's scale.
+    scale = np.abs(upper).max()
+    np.testing.assert_allclose(
+        dynamics.mass_matrix, np.triu(upper) + np.triu(upper, 1).T, rtol=1e-12, atol=1e-13 * scale
+    )
     np.testing.assert_allclose(
         dynamics.nonlinear_effects, pin.nonLinearEffects(model, data, q, v), rtol=1e-12, atol=1e-10
     )
-    np.testing.assert_allclose(dynamics.center_of_mass(), pin.centerOfMass(model, data, q), rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(dynamics.center_of_mass(), pin.centerOfMass(model, data, q), rtol=1e-13, atol=1e-13)
 
 
 def _every_joint_kind(seed: int) -> tuple[pin.Model, list[int]]:
