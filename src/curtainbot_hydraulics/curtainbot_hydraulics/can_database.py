@@ -26,11 +26,14 @@ from curtainbot_hydraulics.protocol import (
     DIAG_ID,
     EMCY_ID,
     ESTOP_ID,
+    GRIPPER_COMMAND_ID,
+    GRIPPER_FEEDBACK_ID,
     HEARTBEAT_ID,
     AxisState,
     DeviceCommand,
     FaultCode,
     SetpointMode,
+    SuctionCommand,
     feedback_frame_id,
     setpoint_frame_id,
 )
@@ -39,6 +42,8 @@ SETPOINT_CYCLE_MS = 5  # 200 Hz default; the driver's setpoint_rate overrides it
 FEEDBACK_CYCLE_MS = 5
 HEARTBEAT_CYCLE_MS = 20
 DIAG_CYCLE_MS = 20
+GRIPPER_COMMAND_CYCLE_MS = 20
+GRIPPER_FEEDBACK_CYCLE_MS = 10
 EVENT_MIN_INTERVAL_MS = 20  # e-stop repeat and EMCY: at most one per 20 ms per channel
 
 
@@ -167,6 +172,49 @@ def build_messages(cylinder_names: Sequence[str]) -> list[MessageDef]:
             "controller holds every axis and reports PC_HEARTBEAT_LOST.",
             "Cyclic",
             HEARTBEAT_CYCLE_MS,
+        ),
+        MessageDef(
+            GRIPPER_COMMAND_ID,
+            "PC_Gripper",
+            2,
+            "PC",
+            (
+                SignalDef(
+                    "suction",
+                    0,
+                    1,
+                    choices={c.value: c.name for c in SuctionCommand},
+                    comment="Vacuum valve: ON connects the cup to the vacuum supply; OFF vents it (obeyed in ACTIVE "
+                    "only)",
+                ),
+                _counter(4),
+                _checksum(2),
+            ),
+            "The vacuum gripper's valve command, every 20 ms and at once on a change, on the channel of the "
+            "suction frame. The controller's fail-safe keeps the suction on through e-stop, faults, HOLD, a lost "
+            "PC heartbeat and power loss (a normally-open vacuum valve with a check valve and reservoir); it "
+            "vents the cup only on OFF while the axes are ACTIVE.",
+            "Cyclic",
+            GRIPPER_COMMAND_CYCLE_MS,
+        ),
+        MessageDef(
+            GRIPPER_FEEDBACK_ID,
+            "MC_Gripper",
+            4,
+            "MC",
+            (
+                SignalDef("vacuum", 0, 10, scale=100.0, unit="Pa", comment="Vacuum in the cup below ambient"),
+                SignalDef("suction_on", 10, 1, comment="1: the cup is connected to the vacuum supply"),
+                SignalDef("panel_present", 11, 1, comment="1: the suction frame's panel-present switch is closed"),
+                SignalDef(
+                    "vacuum_alarm", 12, 1, comment="1: suction on and vacuum below the controller's hold threshold"
+                ),
+                _counter(16),
+                _checksum(4),
+            ),
+            "The vacuum gripper's state, every 10 ms on the channel of the suction frame.",
+            "Cyclic",
+            GRIPPER_FEEDBACK_CYCLE_MS,
         ),
         MessageDef(
             HEARTBEAT_ID,

@@ -20,8 +20,10 @@ from enum import IntEnum
 ESTOP_ID = 0x010
 EMCY_ID = 0x080
 CONTROL_ID = 0x100
+GRIPPER_COMMAND_ID = 0x110  # the vacuum gripper's valve, on the channel of the suction frame's cylinders
 SETPOINT_BASE_ID = 0x200  # + global cylinder index 0..29
 FEEDBACK_BASE_ID = 0x300  # + global cylinder index 0..29
+GRIPPER_FEEDBACK_ID = 0x3E0
 DIAG_ID = 0x3F0
 HEARTBEAT_ID = 0x700
 
@@ -69,6 +71,14 @@ class FaultCode(IntEnum):
     PC_HEARTBEAT_LOST = 0x8130
     SETPOINT_TIMEOUT = 0x8250
     SETPOINT_CHECKSUM = 0x8210
+    VACUUM_LOW = 0x5300  # gripper: vacuum below the hold threshold with the suction on
+
+
+class SuctionCommand(IntEnum):
+    """The PC's command to the gripper's vacuum valve (PC_Gripper.suction)."""
+
+    OFF = 0  # release: the cup vents (the controller obeys only in ACTIVE)
+    ON = 1
 
 
 def setpoint_frame_id(cylinder_index: int) -> int:

@@ -23,7 +23,7 @@ def test_committed_dbc_is_the_generated_one(robot: RobotConfig) -> None:
 
 def test_every_frame_has_counter_checksum_and_timing(codec: Codec) -> None:
     ids = [m.frame_id for m in codec.database.messages]
-    assert len(ids) == len(set(ids)) == 5 + 2 * 30
+    assert len(ids) == len(set(ids)) == 7 + 2 * 30  # 5 machine frames, 2 gripper frames, 2 per cylinder
     for message in codec.database.messages:
         names = [s.name for s in message.signals]
         assert "counter" in names and names[-1] == "checksum", message.name
