@@ -1,8 +1,12 @@
-"""Helpers for tests that start processes: is a process (and its group) gone?"""
+"""Helpers for tests that start processes: is a process (and its group) gone, has it said
+something yet. Bounded waits on conditions, never a sleep followed by an assertion."""
 
 from __future__ import annotations
 
 import os
+import time
+from collections.abc import Iterable
+from pathlib import Path
 
 
 def is_gone(pid: int) -> bool:
@@ -17,3 +21,23 @@ def is_gone(pid: int) -> bool:
             return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
     except FileNotFoundError:
         return True
+
+
+def wait_for_text(path: Path, text: str, timeout: float) -> bool:
+    """Wait until the file at `path` (a process's log, written as it goes) contains `text`,
+    or `timeout` [s] passes; return whether it does."""
+    deadline = time.monotonic() + timeout
+    while True:
+        found = path.is_file() and text in path.read_text(errors="replace")
+        if found or time.monotonic() >= deadline:
+            return found
+        time.sleep(0.05)
+
+
+def wait_until_gone(pids: Iterable[int], timeout: float) -> bool:
+    """Wait until every process (and its group) of `pids` is gone, or `timeout` [s] passes."""
+    pids = list(pids)
+    deadline = time.monotonic() + timeout
+    while not all(is_gone(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return all(is_gone(pid) for pid in pids)

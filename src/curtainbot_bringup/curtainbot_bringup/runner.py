@@ -67,6 +67,7 @@ class ProcessExit:
     returncode: int
     signal_sent: str | None
     required: bool
+    stop_duration: float | None = None  # [s] from the stop's first signal to the exit (None: by itself)
 
     @property
     def clean(self) -> bool:
@@ -82,18 +83,21 @@ class ProcessExit:
 
 
 ABORT_TIMEOUT = 2.0  # [s] for a stuck process to write its stacks after SIGABRT, before SIGKILL
+DRAIN_TIMEOUT = 10.0  # [s] for the output of stopped processes to be copied (milliseconds, unless held open)
 
 
 class _Process:
     def __init__(self, command: ProcessCommand, popen: subprocess.Popen, pump: threading.Thread) -> None:
         self.command, self.popen, self.pump = command, popen, pump
         self.signal_sent: str | None = None
+        self.signalled_at: float | None = None  # [s] monotonic, the stop's first signal
         self.exit: ProcessExit | None = None
 
     def poll(self) -> ProcessExit | None:
         if self.exit is None and self.popen.poll() is not None:
             c = self.command
-            self.exit = ProcessExit(c.name, self.popen.pid, self.popen.returncode, self.signal_sent, c.required)
+            took = None if self.signalled_at is None else time.monotonic() - self.signalled_at
+            self.exit = ProcessExit(c.name, self.popen.pid, self.popen.returncode, self.signal_sent, c.required, took)
         return self.exit
 
     def signal(self, number: int) -> None:
@@ -101,6 +105,8 @@ class _Process:
         if self.poll() is not None:
             return
         self.signal_sent = _signal_name(number)
+        if self.signalled_at is None:
+            self.signalled_at = time.monotonic()
         with contextlib.suppress(ProcessLookupError):
             os.killpg(self.popen.pid, number)
 
@@ -283,18 +289,39 @@ class GraphRunner:
                     for process in left:
                         process.signal(number)
                     deadline = time.monotonic() + timeout
-                    while any(p.poll() is None for p in left) and time.monotonic() < deadline:
+                    # Every process polled each round (not any()'s first one): each exit is timed.
+                    while [p for p in left if p.poll() is None] and time.monotonic() < deadline:
                         time.sleep(0.02)
                 for process in self._processes:
                     self._kill_group_leftovers(process)
-                    process.pump.join(timeout=2.0)
+                self._drain_output()
                 self._stopped.set()
                 _live_runners.discard(self)
                 if self._processes:
+                    timed = [e for e in self.exits.values() if e.stop_duration is not None]
                     logger.info(
-                        "stopped: %s", ", ".join(f"{name} {status}" for name, status in self.statuses().items())
+                        "stopped: %s%s",
+                        ", ".join(f"{name} {status}" for name, status in self.statuses().items()),
+                        "; signal to exit: " + ", ".join(f"{e.name} {e.stop_duration:.2f} s" for e in timed)
+                        if timed
+                        else "",
                     )
         return self.statuses()
+
+    def _drain_output(self) -> None:
+        """Wait until every process's output is copied: its pipe ends when the last process of
+        its group has exited. Only an escaped descendant (a new session) can keep it open."""
+        deadline = time.monotonic() + DRAIN_TIMEOUT
+        for process in self._processes:
+            process.pump.join(timeout=max(0.0, deadline - time.monotonic()))
+        left = [p.command.name for p in self._processes if p.pump.is_alive()]
+        if left:
+            logger.warning(
+                "output of %s still open %.0f s after the stop (a descendant outside its process group?): "
+                "its last lines may be missing",
+                ", ".join(left),
+                DRAIN_TIMEOUT,
+            )
 
     def statuses(self) -> dict[str, int]:
         return {name: exit.returncode for name, exit in self.exits.items()}

@@ -12,13 +12,44 @@ import subprocess
 import time
 
 import pytest
-from process_helpers import is_gone
+from process_helpers import is_gone, wait_for_text, wait_until_gone
 
 from curtainbot_bringup.graph_probe import wait_for_nodes
 
 pytestmark = pytest.mark.ros
 
 ROBOT_HERE = ["robot", "--set", "hydraulics_driver.interface=virtual", "--set", "wbc.rate=100"]
+# The last line each node's constructor logs: the node is set up (and about to spin).
+STARTED_LINES = {"wbc": "wbc at 100 Hz", "hydraulics_driver": "hydraulics_driver on virtual"}
+UP_TIMEOUT = 60.0  # [s] a bound, not an expectation: 3.4-8 s here at load 2.5-7
+
+
+def wait_until_running(node, log_dir, timeout: float) -> list[str]:
+    """Wait until every node of the robot graph has finished its constructor; return what is
+    not there yet. Being on the graph is not enough: a node is discovered from its first
+    line, and the WBC then builds its controller for seconds (2 s measured at load 7): a
+    SIGINT in that window stops it before it has logged anything."""
+    deadline = time.monotonic() + timeout
+    missing = [
+        f"node {name}" for name in sorted(wait_for_nodes(node, ["hydraulics_driver", "wbc", "planner"], timeout))
+    ]
+    for process, line in STARTED_LINES.items():
+        if not wait_for_text(log_dir / f"{process}.log", line, max(0.0, deadline - time.monotonic())):
+            missing.append(f"{process}'s line {line!r}")
+    # The planner logs nothing at start: its action servers are the last thing it creates.
+    while "/install_panel/_action/send_goal" not in _services(node, "planner"):
+        if time.monotonic() >= deadline:
+            missing.append("planner's install_panel action")
+            break
+        time.sleep(0.05)
+    return missing
+
+
+def _services(node, name: str) -> set[str]:
+    try:
+        return {service for service, _ in node.get_service_names_and_types_by_node(name, "/")}
+    except Exception:  # not discovered yet (rclpy raises NodeNameNonExistentError)
+        return set()
 
 
 def started_pids(output: str) -> dict[str, int]:
@@ -33,18 +64,18 @@ def start(run_graph, arguments: list[str], output_path) -> tuple[subprocess.Pope
 
 def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_graph, probe) -> None:
     node, _ = probe
-    runner, output = start(run_graph, [*ROBOT_HERE, "--log-dir", str(tmp_path / "logs")], tmp_path / "out.txt")
+    logs = tmp_path / "logs"
+    runner, output = start(run_graph, [*ROBOT_HERE, "--log-dir", str(logs)], tmp_path / "out.txt")
     try:
-        missing = wait_for_nodes(node, ["hydraulics_driver", "wbc", "planner"], timeout=40.0)
+        missing = wait_until_running(node, logs, UP_TIMEOUT)
         text = (tmp_path / "out.txt").read_text()
         assert not missing, f"not up: {missing}\n{text[-3000:]}"
         pids = started_pids(text)
         assert set(pids) == {"hydraulics_driver", "wbc", "planner"}
         assert not any(is_gone(pid) for pid in pids.values())
         runner.send_signal(signal.SIGINT)
-        started = time.monotonic()
-        assert runner.wait(timeout=20.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]
-        took = time.monotonic() - started
+        # A bound on the whole stop sequence (SIGINT 5 s, SIGTERM 5 s, SIGABRT 2 s, SIGKILL), not its speed.
+        assert runner.wait(timeout=60.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]
     finally:
         if runner.poll() is None:
             runner.kill()
@@ -52,11 +83,20 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
     text = (tmp_path / "out.txt").read_text()
     assert "SIGINT received: stopping the graph" in text
     assert "stopped: hydraulics_driver 0, wbc 0, planner 0" in text
-    assert all(is_gone(pid) for pid in pids.values())
-    assert took < 5.0  # every node stopped on SIGINT, none waited for SIGTERM
+    assert wait_until_gone(pids.values(), timeout=10.0)
+    # Every node stopped within 5 s of its SIGINT (none waited for SIGTERM), as run_graph
+    # measured it from the signal to the exit: the processes' stop, not the test's scheduling.
+    took = {
+        name: float(t) for name, t in re.findall(r"(\w+) ([\d.]+) s", text.split("signal to exit: ")[-1].split("\n")[0])
+    }
+    assert set(took) == {"hydraulics_driver", "wbc", "planner"}, text[-2000:]
+    assert max(took.values()) < 5.0, took
     # Each process's output, prefixed, on run_graph's output and in its own log file.
-    assert "[wbc] " in text and "wbc at 100 Hz" in (tmp_path / "logs" / "wbc.log").read_text()
-    assert "hydraulics_driver on virtual" in (tmp_path / "logs" / "hydraulics_driver.log").read_text()
+    assert "[wbc] " in text and "wbc at 100 Hz" in (logs / "wbc.log").read_text()
+    assert (
+        "[hydraulics_driver] " in text
+        and "hydraulics_driver on virtual" in (logs / "hydraulics_driver.log").read_text()
+    )
 
 
 def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> None:
@@ -74,7 +114,7 @@ def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> 
     assert "stale_timeout (-1.0) must be positive" in text  # the node's own reason, prefixed [wbc]
     pids = started_pids(text)
     assert set(pids) == {"hydraulics_driver", "wbc", "planner"}
-    assert all(is_gone(pid) for pid in pids.values())
+    assert wait_until_gone(pids.values(), timeout=10.0)
 
 
 def test_a_missing_executable_is_named_and_nothing_starts(tmp_path, run_graph) -> None:
