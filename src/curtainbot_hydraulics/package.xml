@@ -9,6 +9,7 @@
 
   <exec_depend>curtainbot_model</exec_depend>
   <exec_depend>curtainbot_msgs</exec_depend>
+  <exec_depend>curtainbot_ros_tools</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-can</exec_depend>

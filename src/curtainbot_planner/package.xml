@@ -9,6 +9,7 @@
 
   <exec_depend>curtainbot_model</exec_depend>
   <exec_depend>curtainbot_msgs</exec_depend>
+  <exec_depend>curtainbot_ros_tools</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -30,6 +30,8 @@ from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, Hyd
 from curtainbot_hydraulics.ros_conversions import CylinderStatesMessage, to_diagnostic_array, to_joint_state
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import CylinderStates, JointCommand
+from curtainbot_ros_tools.source_monitor import SourceMonitor
+from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
 
 class HydraulicsDriverNode(Node):
@@ -102,6 +104,7 @@ class HydraulicsDriverNode(Node):
             f"set-points at {self.config.setpoint_rate} Hz; worst-case bus load "
             + ", ".join(f"{ld.channel} {100 * ld.worst_case_load:.1f} %" for ld in self.core.bus_loads)
         )
+        self.sources = SourceMonitor(self, ("joint_commands",))  # warns when a second source commands
 
     # Callbacks -------------------------------------------------------------------------------
     def joint_commands_callback(self, msg: JointCommand) -> None:
@@ -253,6 +256,7 @@ def main(args=None) -> None:
     node = None
     try:
         node = HydraulicsDriverNode()
+        ensure_unique_node_name(node)  # before it acts: a second driver refuses to start
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass

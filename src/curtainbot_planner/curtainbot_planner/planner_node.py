@@ -46,6 +46,8 @@ from curtainbot_planner.planner_config import (
 )
 from curtainbot_planner.rotations import angle_between, yaw_of
 from curtainbot_planner.target_sampling import WholeBodyPlan
+from curtainbot_ros_tools.source_monitor import SourceMonitor
+from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
 CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
 
@@ -117,6 +119,7 @@ class PlannerNode(Node):
                 cancel_callback=self.cancel_callback,
                 callback_group=actions,
             )
+        self.sources = SourceMonitor(self, ("cmd_vel", "base_state", "joint_states", "wbc_status", "driver_status"))
 
     # Parameters ------------------------------------------------------------------------
     def _config_from_parameters(self, changes: dict) -> PlannerConfig:
@@ -514,6 +517,7 @@ def main(args: list[str] | None = None) -> None:
     executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     try:
+        ensure_unique_node_name(node)  # before it acts: a second planner refuses to start (and accepts no goal)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

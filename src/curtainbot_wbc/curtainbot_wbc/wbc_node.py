@@ -25,6 +25,8 @@ from sensor_msgs.msg import JointState
 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_ros_tools.source_monitor import SourceMonitor
+from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 from curtainbot_wbc import conversions
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.control_cycle import INPUTS, ControlCycle
@@ -63,6 +65,7 @@ class WbcNode(Node):
         self._cycle = 0
         self.create_timer(1.0 / rate, self.control_callback)
         self.get_logger().info(f"wbc at {rate:.0f} Hz, levels {self.config.levels}, backend {self.config.backend}")
+        self.sources = SourceMonitor(self, INPUTS)  # warns when an input has a second publisher
 
     def control_callback(self) -> None:
         now_msg = self.get_clock().now().to_msg()
@@ -123,6 +126,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = WbcNode()
+        ensure_unique_node_name(node)  # before it acts: a second wbc refuses to start
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
