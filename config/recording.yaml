@@ -26,6 +26,7 @@ bag_recorder:
       - /sim/ee_pose
       - /sim/panel_pose
       - /sim/foot_positions
+      - /driver_status
     types:
       - rosgraph_msgs/msg/Clock
       - nav_msgs/msg/Odometry
@@ -40,3 +41,4 @@ bag_recorder:
       - geometry_msgs/msg/PoseStamped   # ground-truth ee_link pose in odom (simulation)
       - geometry_msgs/msg/PoseStamped   # panel pose in odom (simulation)
       - geometry_msgs/msg/PoseArray     # leg1..leg6 foot positions in odom (simulation)
+      - curtainbot_msgs/msg/DriverStatus  # the driver's state, faults and gripper (fault scenarios)

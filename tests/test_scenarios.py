@@ -16,6 +16,15 @@ from curtainbot_bringup.scenario_runner import run_scenario
 pytestmark = pytest.mark.ros
 
 EXPERIMENTS = ["turn_360", "wall_walking", "pose_adjust_walking", "ceiling", "floor"]
+# Issue 13's faults: judged on the window after the fault (the panel held, the machine still,
+# the goal ended with its reason, nothing moving again), not on the goal's success.
+FAULTS = [
+    "fault_wbc_killed_dock",
+    "fault_planner_killed_dock",
+    "fault_estop_dock",
+    "fault_vacuum_lift",
+    "fault_wbc_killed_tripod",
+]
 
 
 def _run(name: str, tmp_path):
@@ -43,3 +52,12 @@ def test_the_graph_stands_records_and_reports(tmp_path) -> None:
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_experiment(name: str, tmp_path) -> None:
     _run(name, tmp_path)
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(1500)
+@pytest.mark.parametrize("name", FAULTS)
+def test_fault(name: str, tmp_path) -> None:
+    run = _run(name, tmp_path)
+    fault = json.loads((run.directory / "summary.json").read_text())["fault"]
+    assert fault["injected_at"] is not None and fault["injected_at"] > 0.0, fault

@@ -31,3 +31,7 @@ class ProcessExitedError(BringupError):
         self.name = exit.name
         self.returncode = exit.returncode
         super().__init__(exit.describe())
+
+
+class ScenarioError(GraphError):
+    """A scenario's definition is wrong (config/scenarios.yaml): the message names the key."""

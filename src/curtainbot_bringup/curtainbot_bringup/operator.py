@@ -14,9 +14,10 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 
 from curtainbot_bringup.exceptions import GraphError
+from curtainbot_bringup.fault_injection import Fault
 from curtainbot_msgs.action import InstallPanel, TurnInPlace
 from curtainbot_msgs.msg import WbcStatus
 from curtainbot_planner.rotations import quaternion_from_rotation
@@ -39,6 +40,14 @@ class Outcome:
     result: dict = field(default_factory=dict)
     goal_sent_at: float = math.nan  # [s] sim time
     finished_at: float = math.nan
+    fault_at: float = math.nan  # [s] sim time the fault was injected (nan: none)
+    fault_response: str = ""  # the service's answer (estop, vacuum_leak), "" for a kill
+    result_received: bool = False  # False: no result came (a killed planner loses the goal)
+
+
+ENABLE_SERVICE = "enable"  # the driver's (std_srvs/SetBool)
+ESTOP_SERVICE = "estop"  # the driver's (std_srvs/Trigger)
+VACUUM_LEAK_SERVICE = "/sim/vacuum_leak"  # the simulation's (std_srvs/SetBool: true opens a leak)
 
 
 def _time(stamp) -> float:
@@ -75,7 +84,10 @@ class Operator:
         self.on_progress = on_progress
         self.node.create_subscription(Clock, "/clock", self._clock, 10)
         self.node.create_subscription(WbcStatus, "wbc_status", self._status, 10)
-        self.enable_client = self.node.create_client(SetBool, "enable")
+        self.enable_client = self.node.create_client(SetBool, ENABLE_SERVICE)
+        self.estop_client = self.node.create_client(Trigger, ESTOP_SERVICE)
+        self.leak_client = self.node.create_client(SetBool, VACUUM_LEAK_SERVICE)
+        self.phase_started: dict[str, float] = {}  # phase -> sim time of its first feedback
         self.install_client = ActionClient(self.node, InstallPanel, "install_panel")
         self.turn_client = ActionClient(self.node, TurnInPlace, "turn_in_place")
         self.wbc_seen = False
@@ -117,8 +129,20 @@ class Operator:
     def wait_sim_time(self, until: float, check: Callable[[], None], timeout: float) -> None:
         self._wait(lambda: self.progress.sim_time >= until, timeout, f"sim time {until:.1f} s", check)
 
-    def run_goal(self, goal: Goal, time_limit: float, check: Callable[[], None], wall_timeout: float) -> Outcome:
-        """Send the goal and follow it to its result (or to the sim-time limit)."""
+    def run_goal(
+        self,
+        goal: Goal,
+        time_limit: float,
+        check: Callable[[], None],
+        wall_timeout: float,
+        fault: Fault | None = None,
+        kill: Callable[[str], None] | None = None,
+    ) -> Outcome:
+        """Send the goal and follow it to its result (or to the sim-time limit). With a
+        `fault`: inject it `fault.after` into its phase (`kill(process)` for kill_*), then
+        follow `fault.observe` [s] of sim time, whatever the goal does, and end there."""
+        if fault is not None:
+            return self._run_goal_with_fault(goal, time_limit, check, wall_timeout, fault, kill)
         if goal.action == "stand":
             start = self.progress.sim_time
             self._wait(
@@ -149,8 +173,78 @@ class Operator:
         fields = {name: getattr(result, name) for name in result.get_fields_and_field_types()}
         return Outcome(bool(result.success), result.message, fields, sent_at, self.progress.sim_time)
 
+    def _send_goal(self, goal: Goal, check: Callable[[], None]):
+        if goal.action != "install_panel":
+            raise GraphError(f"a fault needs an install_panel goal (its phases), not {goal.action}")
+        self._wait(self.install_client.server_is_ready, 60.0, "the planner's install_panel action", check)
+        sent_at = self.progress.sim_time
+        handle = self._call(
+            self.install_client.send_goal_async(install_goal(goal), feedback_callback=self._feedback),
+            60.0,
+            "the goal response",
+            check,
+        )
+        return handle, sent_at
+
+    def _run_goal_with_fault(self, goal, time_limit, check, wall_timeout, fault: Fault, kill) -> Outcome:
+        handle, sent_at = self._send_goal(goal, check)
+        if not handle.accepted:
+            return Outcome(False, f"{goal.action} goal rejected by the planner", goal_sent_at=sent_at)
+        result_future = handle.get_result_async()
+        tick = self._tick(check)
+        injected: list[tuple[float, str]] = []
+
+        def due() -> bool:
+            started = self.phase_started.get(fault.phase)
+            return started is not None and self.progress.sim_time >= started + fault.after
+
+        def done() -> bool:
+            if not injected:
+                if due():
+                    injected.append((self.progress.sim_time, self._inject(fault, kill, check)))
+                    return False
+                return result_future.done() or self.progress.sim_time > sent_at + time_limit
+            return self.progress.sim_time >= injected[0][0] + fault.observe
+
+        self._wait(done, wall_timeout, f"{fault.action} in {fault.phase} and {fault.observe:.0f} s after it", tick)
+        fault_at, response = injected[0] if injected else (math.nan, "")
+        if not result_future.done():  # no cancel: the fault's own outcome is what is judged
+            message = "" if injected else f"phase {fault.phase} not reached: no fault injected"
+            return Outcome(False, message, goal_sent_at=sent_at, fault_at=fault_at, fault_response=response)
+        result = result_future.result().result
+        fields = {name: getattr(result, name) for name in result.get_fields_and_field_types()}
+        return Outcome(
+            bool(result.success),
+            result.message,
+            fields,
+            sent_at,
+            self.progress.sim_time,
+            fault_at=fault_at,
+            fault_response=response,
+            result_received=True,
+        )
+
+    def _inject(self, fault: Fault, kill: Callable[[str], None] | None, check: Callable[[], None]) -> str:
+        """Do the fault's action now; return the service's answer ("" for a kill)."""
+        if fault.killed_process is not None:
+            if kill is None:
+                raise GraphError(f"{fault.action}: no way to kill processes was given")
+            kill(fault.killed_process)
+            return ""
+        if fault.action == "estop":
+            client, request = self.estop_client, Trigger.Request()
+        else:
+            client, request = self.leak_client, SetBool.Request(data=True)
+        if not client.service_is_ready():
+            raise GraphError(f"{fault.action}: service {client.srv_name} is not available")
+        response = self._call(client.call_async(request), 10.0, f"the {fault.action} call", check)
+        return f"{'granted' if response.success else 'refused'}: {response.message}"
+
     def _feedback(self, message) -> None:
         feedback = message.feedback
+        phase = getattr(feedback, "phase", "")
+        if phase and phase not in self.phase_started:
+            self.phase_started[phase] = self.progress.sim_time
         self.progress.phase = getattr(feedback, "phase", "turning")
         self.progress.fraction = feedback.progress
         self.progress.position_error = getattr(feedback, "position_error", math.nan)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from curtainbot_bags.metrics import pose_errors
+from curtainbot_bringup import fault_metrics
+from curtainbot_bringup.fault_injection import Fault
 from curtainbot_model.config import RobotConfig
 from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Scenario
@@ -254,4 +256,46 @@ def scenario_metrics(bag, scenario: Scenario, robot: RobotConfig, success: bool,
         metrics += install_metrics(bag, scenario, bounds)
     elif scenario.goal.action == "turn_in_place":
         metrics += turn_metrics(bag, scenario, bounds, sent_at, robot.legs[0].foot_radius)
+    return metrics
+
+
+FAULT_BOUNDS = {  # defaults; config/scenarios.yaml gives them per scenario
+    "max_panel_drop_after_fault": 0.005,
+    "max_panel_offset_from_ee_after_fault": 0.005,
+    "max_base_motion_after_fault": 0.010,
+    "max_stance_foot_slide_after_fault": 0.005,
+    "max_driver_reactivations_after_fault": 0.0,
+}
+
+
+def fault_scenario_metrics(bag, scenario: Scenario, robot: RobotConfig, fault: Fault, outcome) -> list[Metric]:
+    """A fault run: the common metrics, then the window of `fault.observe` after the fault.
+    The goal's success does not count; it must end with a reason (not for a killed planner:
+    its goal is lost). `max_driver_active_after_fault` is judged when the scenario gives its
+    bound; a vacuum leak is judged by its fault's latency and the stop, not by the panel."""
+    bounds = {**FAULT_BOUNDS, **scenario.bounds}
+    start = outcome.fault_at
+    end = start + fault.observe
+    metrics = common_metrics(bag, robot, bounds.get("max_trunk_tilt_deg", 5.0))
+    if fault.action != "kill_planner":
+        reason = 1.0 if outcome.result_received and not outcome.success and outcome.message.strip() else 0.0
+        metrics.append(Metric("min_goal_ended_with_reason", reason, "-", 1.0))
+    values = {
+        "max_panel_drop_after_fault": (fault_metrics.max_panel_drop(bag, start, end), "m"),
+        "max_panel_offset_from_ee_after_fault": (fault_metrics.max_panel_offset_from_ee(bag, start, end), "m"),
+        "max_base_motion_after_fault": (fault_metrics.max_base_motion(bag, start, end), "m"),
+        "max_stance_foot_slide_after_fault": (
+            fault_metrics.max_stance_foot_slide(bag, start, end, robot.legs[0].foot_radius),
+            "m",
+        ),
+        "max_driver_reactivations_after_fault": (fault_metrics.driver_reactivations(bag, start, end), "-"),
+    }
+    if "max_driver_active_after_fault" in bounds:
+        values["max_driver_active_after_fault"] = (fault_metrics.driver_active_time(bag, start, end), "s")
+    if fault.action == "vacuum_leak":
+        values["max_vacuum_fault_latency"] = (fault_metrics.vacuum_fault_latency(bag, start), "s")
+        bounds.setdefault("max_vacuum_fault_latency", 0.15)
+    if fault.action == "vacuum_leak":  # the leak lets the panel slip by design: the fault and the stop count
+        del values["max_panel_drop_after_fault"], values["max_panel_offset_from_ee_after_fault"]
+    metrics += [Metric(name, value, unit, bounds[name]) for name, (value, unit) in values.items()]
     return metrics

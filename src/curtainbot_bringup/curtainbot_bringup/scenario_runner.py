@@ -13,8 +13,11 @@ metric meets its bound, 1 when one misses, 2 when the run could not be made.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
+import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -23,10 +26,11 @@ from pathlib import Path
 from curtainbot_bags.analysis import analyze_bag
 from curtainbot_bags.bag_reader import read_bag
 from curtainbot_bringup.exceptions import GraphError
-from curtainbot_bringup.graph import build_graph
+from curtainbot_bringup.fault_injection import Fault, parse_fault
+from curtainbot_bringup.graph import Graph, build_graph
 from curtainbot_bringup.operator import Operator, Outcome, Progress
 from curtainbot_bringup.runner import GraphRunner
-from curtainbot_bringup.scenario_metrics import Metric, scenario_metrics
+from curtainbot_bringup.scenario_metrics import Metric, fault_scenario_metrics, scenario_metrics
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_sim.scenarios import config_file, load_scenarios
 
@@ -44,9 +48,12 @@ class ScenarioRun:
     real_time_factor: float
     report: dict
 
+    fault: Fault | None = None
+
     @property
     def passed(self) -> bool:
-        return self.outcome.success and all(m.passed for m in self.metrics)
+        """Every metric within its bound, and the goal succeeded (a fault run: its metrics only)."""
+        return (self.outcome.success or self.fault is not None) and all(m.passed for m in self.metrics)
 
     def table(self) -> str:
         rows = [f"{'metric':40s} {'value':>12s} {'bound':>10s}  unit  pass"]
@@ -93,6 +100,7 @@ def run_scenario(
     if name not in scenarios:
         raise GraphError(f"unknown scenario '{name}' (scenarios: {', '.join(scenarios)})")
     scenario = scenarios[name]
+    fault = parse_fault(scenario.fault, f"scenarios.{name}.fault")  # before anything starts
     directory = Path(output).absolute() / f"{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}_{name}"
     directory.mkdir(parents=True)
     graph = build_graph(
@@ -104,8 +112,12 @@ def run_scenario(
             *overrides,
         ),
     )
+    killed = fault.killed_process if fault is not None else None
+    if killed is not None:
+        graph = _not_required(graph, killed)  # its death is the experiment, not the end of the run
     display = ProgressDisplay(name) if show_progress else None
-    wall_timeout = WALL_TIMEOUT_FACTOR * (scenario.time_limit + SETTLE_TIME) + 60.0
+    observe = fault.observe if fault is not None else 0.0
+    wall_timeout = WALL_TIMEOUT_FACTOR * (scenario.time_limit + SETTLE_TIME + observe) + 60.0
     wall_start = time.monotonic()
     with GraphRunner(graph, log_dir=directory / "logs", echo=False) as runner:
         operator = Operator(display)
@@ -115,15 +127,27 @@ def run_scenario(
             operator.wait_sim_time(start + SETTLE_TIME, runner.check, wall_timeout)
             operator.wait_controlling(runner.check)
             sim_start, goal_wall = operator.progress.sim_time, time.monotonic()
-            outcome = operator.run_goal(scenario.goal, scenario.time_limit, runner.check, wall_timeout)
+            outcome = operator.run_goal(
+                scenario.goal,
+                scenario.time_limit,
+                runner.check,
+                wall_timeout,
+                fault,
+                lambda process: os.kill(runner.pids[process], signal.SIGKILL),
+            )
             sim_end, end_wall = operator.progress.sim_time, time.monotonic()
-            operator.wait_sim_time(sim_end + AFTER_TIME, runner.check, wall_timeout)
+            if fault is None:  # a fault run has observed its window already
+                operator.wait_sim_time(sim_end + AFTER_TIME, runner.check, wall_timeout)
         finally:
             operator.close()
             if display is not None:
                 display.done()
     statuses = runner.stop()
-    unclean = {process: code for process, code in statuses.items() if code not in (0, -2)}
+    unclean = {
+        process: code
+        for process, code in statuses.items()
+        if code not in (0, -2) and not (process == killed and code == -signal.SIGKILL)
+    }
     if unclean:
         raise GraphError(f"processes did not stop cleanly: {unclean} (logs in {directory / 'logs'})")
     real_time_factor = (sim_end - sim_start) / max(end_wall - goal_wall, 1e-9)
@@ -132,17 +156,31 @@ def run_scenario(
         raise GraphError(f"no bag was recorded in {directory}")
     bag = read_bag(bags[-1])
     robot = load_robot_config(default_config_path())
-    metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
+    if fault is None:
+        metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
+    else:
+        metrics = fault_scenario_metrics(bag, scenario, robot, fault, outcome)
     summary = {
         "scenario": name,
         "metrics": [m.as_dict() for m in metrics],
         "real_time_factor": real_time_factor,
         "goal": {"success": outcome.success, "message": outcome.message, "result": outcome.result},
+        "fault": None
+        if fault is None
+        else {**dataclasses.asdict(fault), "injected_at": outcome.fault_at, "response": outcome.fault_response},
         "wall_time": time.monotonic() - wall_start,
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = analyze_bag(bags[-1], directory / "report", bag=bag)
-    return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report)
+    return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report, fault)
+
+
+def _not_required(graph: Graph, process: str) -> Graph:
+    graph.process(process)  # GraphError naming the processes when there is no such one
+    return dataclasses.replace(
+        graph,
+        processes=tuple(dataclasses.replace(p, required=False) if p.name == process else p for p in graph.processes),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

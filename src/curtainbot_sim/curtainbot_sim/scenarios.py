@@ -51,6 +51,7 @@ class Scenario:
     goal: Goal
     bounds: dict[str, float] = field(default_factory=dict)  # metric name -> bound (unit in the metric)
     time_limit: float = 120.0  # [s] of sim time for the whole run
+    fault: dict[str, Any] | None = None  # `fault:` as written; parsed by curtainbot_bringup.fault_injection
 
     @property
     def mount(self):
@@ -104,6 +105,7 @@ def parse_scenarios(raw: dict[str, Any]) -> dict[str, Scenario]:
                 goal=_goal(entry["goal"], f"{where}.goal"),
                 bounds={str(k): float(v) for k, v in (entry.get("bounds") or {}).items()},
                 time_limit=float(entry.get("time_limit", 120.0)),
+                fault=entry.get("fault"),
             )
         except (KeyError, TypeError, ValueError) as error:
             raise SimConfigError(f"{where}: {error!r}") from error
