@@ -42,7 +42,8 @@ def test_the_installed_file_is_the_workspace_config() -> None:
     assert config.storage == "mcap" and config.qos_depth >= 1000  # 2 s at 500 Hz at the least
     assert config.topic_types()["/cylinder_states"] == "curtainbot_msgs/msg/CylinderStates"
     assert config.topic_types()["/sim/foot_positions"] == "geometry_msgs/msg/PoseArray"
-    assert len(config.topics) == 13
+    assert config.topic_types()["/driver_status"] == "curtainbot_msgs/msg/DriverStatus"  # the fault scenarios'
+    assert len(config.topics) == 14
 
 
 def test_bag_names() -> None:
