@@ -10,8 +10,10 @@ import re
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
+from ament_index_python.packages import get_package_prefix
 from process_helpers import is_gone, wait_for_text, wait_until_gone
 
 from curtainbot_bringup.graph_probe import wait_for_nodes
@@ -97,6 +99,28 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
         "[hydraulics_driver] " in text
         and "hydraulics_driver on virtual" in (logs / "hydraulics_driver.log").read_text()
     )
+
+
+def test_a_second_planner_refuses_to_start_while_the_graph_runs(tmp_path, run_graph, probe) -> None:
+    """Two planners of one name both accepted and executed one goal (issue 13): the second
+    one now exits before it spins, naming the node; the graph's own planner runs on."""
+    node, _ = probe
+    logs = tmp_path / "logs"
+    runner, output = start(run_graph, [*ROBOT_HERE, "--log-dir", str(logs)], tmp_path / "out.txt")
+    try:
+        missing = wait_until_running(node, logs, UP_TIMEOUT)
+        assert not missing, f"not up: {missing}\n{(tmp_path / 'out.txt').read_text()[-3000:]}"
+        planner = Path(get_package_prefix("curtainbot_planner")) / "lib" / "curtainbot_planner" / "planner"
+        second = subprocess.run([str(planner)], capture_output=True, text=True, timeout=UP_TIMEOUT)
+        assert second.returncode == 1, second.stdout + second.stderr
+        assert "DuplicateNodeError: node /planner is already on the graph (2 nodes" in second.stderr
+        assert runner.poll() is None  # the graph's planner is untouched
+        runner.send_signal(signal.SIGINT)
+        assert runner.wait(timeout=60.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+        output.close()
 
 
 def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> None:
