@@ -7,12 +7,21 @@ diagnostics at their own rates - and it drives the `ServoValveModel` (loops, spo
 chamber pressures) against a mechanical plant:
 
 - standalone, a `RodPlant` (each rod a mass with a load) that `advance` integrates;
-- inside a physics simulation (MuJoCo, later), no plant: the simulation writes the
+- inside a physics simulation (MuJoCo), no plant: the simulation writes the
   measured extensions and velocities with `set_measurement` before `advance` and applies
   `force` to its joints after.
 
 Pure Python: frames in (`receive`), frames out (`advance`), no bus and no ROS; a runner
 moves the frames (simulated_machine.py). Fault injection for tests: `faults`.
+
+HOLD keeps the loads: entering HOLD from ACTIVE latches, with the position, the force
+feed-forward of the axis's last ACTIVE set-point (POSITION_FORCE_FF) and keeps applying it.
+The position loops alone carry a load only through a position error: a tripod with the
+panel held, left to them, drifted 88 mm (base) as the loads moved between the legs.
+
+The vacuum gripper (simulated_gripper.py) runs on the channel of the manipulator's
+cylinders: PC_Gripper in, MC_Gripper out every `gripper_period`, an EMCY VACUUM_LOW when
+its vacuum alarm rises. The physics sets `gripper.panel_present`.
 """
 
 from __future__ import annotations
@@ -30,13 +39,16 @@ from curtainbot_hydraulics.protocol import (
     CONTROLLER_AXIS,
     COUNTER_MODULO,
     FEEDBACK_BASE_ID,
+    GRIPPER_COMMAND_ID,
     SETPOINT_BASE_ID,
     AxisState,
     DeviceCommand,
     FaultCode,
     SetpointMode,
+    SuctionCommand,
 )
 from curtainbot_hydraulics.servo_valve_model import RodPlant, ServoParameters, ServoValveModel
+from curtainbot_hydraulics.simulated_gripper import GripperParameters, SimulatedGripper
 from curtainbot_model.config import RobotConfig
 
 Frame = tuple[int, int, bytes]  # (channel, frame ID, payload)
@@ -59,6 +71,7 @@ class FaultInjection:
     bus_off: bool = False  # neither send nor receive anything
     freeze_feedback_counter: bool = False  # feedback frames keep the same counter (stale)
     corrupt_checksum: bool = False  # feedback frames carry a wrong checksum
+    vacuum_leak: bool = False  # the gripper's cup leaks (the vacuum falls below the hold threshold)
     channels: tuple[int, ...] | None = None  # the channels affected; None: all
 
 
@@ -72,6 +85,7 @@ class ControllerTiming:
     boot_time: float = 0.05  # [s] INIT -> DISABLED
     physics_step: float = 0.0025  # [s] stable to about 4 ms with the default masses
     emcy_min_interval: float = 0.02  # [s] per channel
+    gripper_period: float = 0.01  # [s] MC_Gripper
 
 
 @dataclass
@@ -86,6 +100,7 @@ class _ChannelState:
     diag_cursor: int = 0
     emcy_queue: deque = field(default_factory=deque)
     next_emcy: float = 0.0
+    next_gripper: float = 0.0
 
 
 class SimulatedMotionController:
@@ -102,6 +117,7 @@ class SimulatedMotionController:
         servo: ServoParameters | None = None,
         load_force: np.ndarray | float = 0.0,
         seed: int = 0,
+        gripper: GripperParameters | None = None,
     ) -> None:
         self.robot = robot
         self.codec = codec
@@ -125,6 +141,7 @@ class SimulatedMotionController:
         self.target_extension = extension.copy()
         self.target_velocity = np.zeros(n)
         self.force_ff = np.full(n, np.nan)
+        self.hold_force = np.full(n, np.nan)  # force feed-forward latched at HOLD entry [N]
         self.force_limit = np.full(n, np.inf)
         self.last_setpoint = np.full(n, -math.inf)
         self.spool_command = np.zeros(n)
@@ -145,6 +162,11 @@ class SimulatedMotionController:
         self._due_feedback: dict[int, list[Frame]] = {}
         self._axes = [np.flatnonzero(self.channel_of == k) for k in range(len(layout.channels))]
         self._supply = float(np.clip(robot.cylinders[0].supply_pressure, 0.0, 5.115e7)) if n else 0.0
+        # The gripper sits on the channel of the manipulator's cylinders (none without them).
+        manipulator = [i for i, name in enumerate(self.names) if name.startswith("manip_")]
+        self.gripper_channel: int | None = int(self.channel_of[manipulator[0]]) if manipulator else None
+        self.gripper = SimulatedGripper(gripper) if manipulator else None
+        self._vacuum_alarm = False
 
     # Mechanical coupling -------------------------------------------------------------------
     @property
@@ -161,6 +183,10 @@ class SimulatedMotionController:
     def inject_axis_fault(self, axis: int, code: FaultCode = FaultCode.POSITION_SENSOR) -> None:
         """The axis faults (e.g. a position sensor): it goes to FAULT and reports an EMCY."""
         self._fault_axis(axis, code)
+
+    def inject_vacuum_leak(self, leak: bool = True) -> None:
+        """The gripper's cup leaks (True) or seals again (False): `faults.vacuum_leak`."""
+        self.faults.vacuum_leak = leak
 
     def _affected(self, channel: int) -> bool:
         return self.faults.channels is None or channel in self.faults.channels
@@ -188,6 +214,12 @@ class SimulatedMotionController:
         elif frame.name == "PC_EStop":
             if s["estop"]:
                 self._estop()
+        elif frame_id == GRIPPER_COMMAND_ID:
+            if channel != self.gripper_channel or self.gripper is None:
+                self.stats["rx_errors"] += 1
+                return
+            obeyed = self.gripper.command(int(s["suction"]) == SuctionCommand.ON, self.release_allowed())
+            self.stats["gripper_commands" if obeyed else "gripper_refused"] += 1
         elif SETPOINT_BASE_ID <= frame_id < SETPOINT_BASE_ID + self.n:
             i = frame_id - SETPOINT_BASE_ID
             if self.channel_of[i] != channel:
@@ -258,6 +290,18 @@ class SimulatedMotionController:
             self.force_ff[axes] = np.where(mode == SetpointMode.POSITION_FORCE_FF, force, math.nan)
             self.force_limit[axes] = np.where(mode == SetpointMode.POSITION_FORCE_LIMIT, np.abs(force), math.inf)
 
+    def release_allowed(self) -> bool:
+        """The gripper may vent: every axis of its channel ACTIVE, the PC heartbeat alive, no e-stop."""
+        if self.gripper_channel is None or self.estopped:
+            return False
+        ch = self.channels[self.gripper_channel]
+        alive = (
+            ch.last_pc_heartbeat is not None
+            and not ch.pc_lost
+            and self.time - ch.last_pc_heartbeat <= self.timing.pc_heartbeat_timeout
+        )
+        return alive and bool(np.all(self.state[self._axes[self.gripper_channel]] == _ACTIVE))
+
     # Step ----------------------------------------------------------------------------------
     def advance(self, dt: float) -> list[Frame]:
         """Run the controllers and the hydraulics for dt [s]; return the frames they send."""
@@ -272,7 +316,11 @@ class SimulatedMotionController:
             if self.plant is not None:
                 self.plant.step(self.servo.force, h)
                 self.extension, self.velocity = self.plant.extension, self.plant.velocity
+            if self.gripper is not None:
+                self.gripper.leak = self.faults.vacuum_leak
+                self.gripper.step(h)
         self.time += dt
+        self._supervise_vacuum()
         self._feedback_table = None
         due = [k for k, ch in enumerate(self.channels) if self.time >= ch.next_feedback]
         self._due_feedback = self._feedback_batch(due) if due else {}
@@ -287,7 +335,7 @@ class SimulatedMotionController:
         holding &= not self.estopped
         target = np.where(active, self.target_extension, self.hold_extension)
         target_velocity = np.where(active, self.target_velocity, 0.0)
-        force_ff = np.where(active, self.force_ff, np.nan)
+        force_ff = np.where(active, self.force_ff, np.where(state == _HOLD, self.hold_force, np.nan))
         force_limit = np.where(active, self.force_limit, np.inf)
         self.spool_command = self.servo.spool_command(
             self.extension, self.velocity, target, target_velocity, force_ff, force_limit, active | holding
@@ -322,7 +370,9 @@ class SimulatedMotionController:
         disable = on & (command == _CMD_DISABLE)
         hold = on & (command == _CMD_HOLD)
         activate = on & (command == _CMD_ACTIVE)
-        self.state[disable & ((state == _HOLD) | active)] = _DISABLED
+        disabled = disable & ((state == _HOLD) | active)
+        self.state[disabled] = _DISABLED
+        self.force_ff[disabled] = np.nan  # a later HOLD from DISABLED carries no stale load
         self._enter_hold(np.flatnonzero((hold | activate) & (state == AxisState.DISABLED)))  # ACTIVE through HOLD only
         self._enter_hold(np.flatnonzero(hold & active))
         activated = np.flatnonzero(activate & (state == _HOLD))
@@ -330,6 +380,7 @@ class SimulatedMotionController:
             self.state[activated] = _ACTIVE
             self.target_extension[activated] = self.hold_extension[activated]
             self.target_velocity[activated] = 0.0
+            self.force_ff[activated] = self.hold_force[activated]
             self.last_setpoint[activated] = self.time
         others = on & ~disable & ~hold
         timed_out = np.flatnonzero(others & active & (self.time - self.last_setpoint > t.setpoint_timeout))
@@ -338,8 +389,22 @@ class SimulatedMotionController:
             self.stats["setpoint_timeouts"] += int(timed_out.size)
 
     def _enter_hold(self, i: int | np.ndarray) -> None:
+        """HOLD on the position at entry and the force feed-forward the axis carried (NaN from DISABLED)."""
+        self.hold_force[i] = np.where(self.state[i] == _ACTIVE, self.force_ff[i], np.nan)
         self.state[i] = AxisState.HOLD
         self.hold_extension[i] = self.extension[i]
+
+    def _supervise_vacuum(self) -> None:
+        """An EMCY VACUUM_LOW on the gripper's channel when its vacuum alarm rises."""
+        if self.gripper is None:
+            return
+        alarm = self.gripper.vacuum_alarm
+        if alarm and not self._vacuum_alarm:
+            k = self.gripper_channel
+            state = AxisState(int(np.min(self.state[self._axes[k]])))
+            self._queue_emcy(k, CONTROLLER_AXIS, FaultCode.VACUUM_LOW, state)
+            self.stats["vacuum_alarms"] += 1
+        self._vacuum_alarm = alarm
 
     def _fault_axis(self, i: int, code: FaultCode, report: bool = True) -> None:
         if self.state[i] != AxisState.FAULT:
@@ -406,6 +471,21 @@ class SimulatedMotionController:
         if self.time >= ch.next_feedback:
             ch.next_feedback = max(ch.next_feedback + 1.0 / t.feedback_rate, self.time)
             frames += self._due_feedback[k]
+        if k == self.gripper_channel and self.time >= ch.next_gripper:
+            ch.next_gripper = max(ch.next_gripper + t.gripper_period, self.time)
+            g = self.gripper
+            frames.append(
+                self._encode(
+                    k,
+                    "MC_Gripper",
+                    {
+                        "vacuum": float(np.clip(g.vacuum, 0.0, 102300.0)),
+                        "suction_on": int(g.suction_on),
+                        "panel_present": int(g.panel_present),
+                        "vacuum_alarm": int(g.vacuum_alarm),
+                    },
+                )
+            )
         if self.time >= ch.next_diag and axes.size:
             ch.next_diag = max(ch.next_diag + t.diag_period, self.time)
             i = int(axes[ch.diag_cursor % axes.size])
