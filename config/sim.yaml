@@ -25,6 +25,13 @@ panel:
   capture_distance: 0.02       # [m] suction catches the panel when the cup is this close to its back face
   fixture_gap: 0.005           # [m] the mount surface (wall / ceiling / floor) lies this far beyond the panel at its mark
   rack_clearance: 0.002        # [m] the pick-up rack's top below the panel's lower edge
+  # The suction frame's cups (together) against the gripper's vacuum (80 kPa supply, 40 kPa hold
+  # threshold, curtainbot_hydraulics GripperParameters). 100 kg = 981 N: wall panel (shear):
+  # holds above 981 / (0.5 x 0.08) = 24.5 kPa, 3.3 x the weight at 80 kPa; floor panel
+  # (normal pull): 12.3 kPa, 6.5 x. Both slip vacuums below the 40 kPa alarm: the alarm comes first.
+  cup_area: 0.08               # [m^2] four 160 mm cups
+  cup_friction: 0.5            # [-] rubber cup on the panel's back face
+  mount_engage_time: 0.2       # [s] the held panel within capture_distance / 5 deg of its mark this long: the clips engage
 
 servo:                         # the motion controller's loops (curtainbot_hydraulics ServoParameters)
   valve_bandwidth: 40.0        # [Hz]
@@ -37,4 +44,5 @@ timing:
   ground_truth_period: 0.01    # [s] /sim/ee_pose, /sim/panel_pose, /sim/foot_positions
   max_command_lag: 0.001       # [s] the physics waits while the newest joint_commands is older than this (0: never); under one WBC period: lockstep, each tick waits for its command (a 6 ms lag let the WBC work on stale states: dock error 6.9 mm against 1.5 mm)
   max_target_lag: 0.03         # [s] ... or the planner's newest end_effector_target (it streams at 100 Hz)
+  lockstep_timeout: 1.0        # [s] of wall clock (0: never): no joint_commands (or end_effector_target) this long, the physics runs on without that gate (a dead WBC must not freeze the machine: the driver's watchdog acts as on the robot)
   real_time_factor: 1.0        # [-] at most this fast (0: as fast as the machine can)

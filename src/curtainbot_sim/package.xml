@@ -16,6 +16,7 @@
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

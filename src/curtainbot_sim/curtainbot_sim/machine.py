@@ -11,6 +11,17 @@ and no ROS: the node moves them (sim_node.py).
 At t = 0 the robot stands on its feet with the chamber pressures that hold it (static
 equilibrium with the least-norm contact forces), so that nothing sags while the driver
 enables; the panel waits on its rack (a weld) until the suction catches it.
+
+The panel follows the controller's vacuum gripper (`controller.gripper`), after every
+`advance`: with the valve on and the cup within the capture distance / 5 deg of the panel's
+back face the cup catches it (weld `suction`, `panel_present`); the rack lets it go once the
+vacuum reaches the controller's hold threshold. The cup lets go when the vacuum falls below
+the vacuum that holds the panel's weight (quasi-static: clamping p A minus the normal pull,
+shear within friction x clamping; `slip_vacuum`) - a slip, the panel falls, unless the rack
+or the mount carries it; with the valve vented it is the release. The mount's clips engage
+(weld `mount`) when the held panel has been within the capture distance / angle of its mark
+for `panel.mount_engage_time`, while the suction still holds: the mount takes the load
+before the release.
 """
 
 from __future__ import annotations
@@ -29,6 +40,8 @@ from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
 from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_here
 from curtainbot_sim.sim_config import SimConfig
+
+CAPTURE_ANGLE = math.radians(5.0)  # [rad] the cup catches / the clips engage within this of the mark
 
 
 @dataclass(frozen=True)
@@ -93,7 +106,8 @@ class SimulatedMachine:
         self._qpos = self.scene.joint_qpos
         self._dof = self.scene.joint_dof
         self._panel_offset = np.asarray(robot.payload_com_in_ee, dtype=float)
-        self.suction = False
+        self.events: list[str] = []  # what happened to the panel, for the node to log ("t=...: ...")
+        self._at_mark_for = 0.0  # [s] the held panel within the capture distance / angle of its mark
         self._set_initial_state(initial)
         self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
         holding = self._static_cylinder_forces(self.plant.arms)
@@ -216,36 +230,79 @@ class SimulatedMachine:
         angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(relative) - 1.0))))
         return float(np.linalg.norm(panel.position - expected)), angle
 
-    def set_suction(self, on: bool) -> str | None:
-        """Switch the suction cup; returns what happened to the panel, if anything."""
-        if not self.scene.has_panel or on == self.suction:
-            self.suction = on
-            return None
-        self.suction = on
-        eq = self.scene.equality
-        active = self.data.eq_active
-        if on:
-            ee = self.ee_pose()
-            rotation = self.data.xmat[self.scene.ee_body].reshape(3, 3)
-            distance, angle = self._panel_error(ee.position, rotation)
-            if distance > self.sim.panel.capture_distance or angle > math.radians(5.0):
-                return f"suction on, but the panel is {distance * 1000:.0f} mm / {math.degrees(angle):.1f} deg away"
-            weld_here(self.model, self.data, eq["suction"])
-            active[eq["suction"]] = 1
+    @property
+    def suction(self) -> bool:
+        """The gripper's valve connects the cup to the vacuum supply."""
+        return self.controller.gripper is not None and self.controller.gripper.suction_on
+
+    def holders(self) -> tuple[str, ...]:
+        """What holds the panel now (ground truth): a subset of rack, suction, mount; () when free."""
+        if not self.scene.has_panel:
+            return ()
+        return tuple(name for name, eq in self.scene.equality.items() if self.data.eq_active[eq])
+
+    def slip_vacuum(self) -> float:
+        """The vacuum [Pa] below which the cup no longer holds the panel's weight where it is.
+
+        The cup's normal is ee_link's x (the panel lies along +x): gravity's component along it
+        pulls the panel off (N), the rest shears (S). The cup holds while the clamping force
+        p A - N is positive and S <= mu (p A - N): p_slip = (N + S / mu) / A (0 when the panel
+        rests on the cup)."""
+        panel = self.sim.panel
+        rotation = self.data.xmat[self.scene.ee_body].reshape(3, 3)
+        weight = rotation.T @ np.array([0.0, 0.0, -panel.mass * self.robot.gravity])
+        pull, shear = weight[0], math.hypot(weight[1], weight[2])
+        return max(0.0, (pull + shear / panel.cup_friction) / panel.cup_area)
+
+    def _event(self, text: str) -> None:
+        self.events.append(f"t={self.time:.2f} s: {text}")
+
+    def _update_panel(self, dt: float) -> None:
+        """The welds follow the gripper and the mount's clips (see the module's docstring)."""
+        gripper = self.controller.gripper
+        if not self.scene.has_panel or gripper is None:
+            return
+        eq, active = self.scene.equality, self.data.eq_active
+        capture = self.sim.panel.capture_distance
+        if not active[eq["suction"]]:
+            if gripper.suction_on:
+                ee = self.ee_pose()
+                distance, angle = self._panel_error(ee.position, self.data.xmat[self.scene.ee_body].reshape(3, 3))
+                if distance <= capture and angle <= CAPTURE_ANGLE:
+                    weld_here(self.model, self.data, eq["suction"])
+                    active[eq["suction"]] = 1
+                    gripper.panel_present = True
+                    self._event("panel on the cup")
+            return
+        supported = bool(active[eq["rack"]] or active[eq["mount"]])
+        slip = self.slip_vacuum()
+        if gripper.vacuum < slip and (not gripper.suction_on or not supported):
+            active[eq["suction"]] = 0
+            gripper.panel_present = False
+            self._at_mark_for = 0.0
+            if supported:
+                self._event(f"panel released onto its {'mount' if active[eq['mount']] else 'rack'}")
+            elif gripper.suction_on:
+                self._event(
+                    f"panel slipped off the cup at {gripper.vacuum / 1e3:.1f} kPa (holds above "
+                    f"{slip / 1e3:.1f} kPa): it falls"
+                )
+            else:
+                self._event("panel released away from any mount: it falls")
+            return
+        if active[eq["rack"]] and gripper.vacuum >= gripper.p.hold_threshold:
             active[eq["rack"]] = 0
-            active[eq["mount"]] = 0
-            return "panel picked"
-        was_held = bool(active[eq["suction"]])
-        active[eq["suction"]] = 0
-        if not was_held:
-            return None
-        if self.mount is not None:
+            self._event(f"panel picked at {gripper.vacuum / 1e3:.1f} kPa")
+        if self.mount is not None and not active[eq["mount"]]:
             distance, angle = self._panel_error(self.mount.position, self.mount.rotation)
-            if distance <= self.sim.panel.capture_distance and angle <= math.radians(5.0):
+            self._at_mark_for = self._at_mark_for + dt if distance <= capture and angle <= CAPTURE_ANGLE else 0.0
+            if self._at_mark_for >= self.sim.panel.mount_engage_time:
                 weld_here(self.model, self.data, eq["mount"])
                 active[eq["mount"]] = 1
-                return f"panel mounted {distance * 1000:.1f} mm / {math.degrees(angle):.2f} deg from its mark"
-        return "panel released away from any mount: it falls"
+                self._event(
+                    f"panel clipped into its mount {distance * 1000:.1f} mm / {math.degrees(angle):.2f} deg "
+                    "from its mark (the suction still holds)"
+                )
 
     # Stepping ------------------------------------------------------------------------------
     def receive_frames(self, frames: list[Frame]) -> None:
@@ -253,4 +310,6 @@ class SimulatedMachine:
 
     def advance(self, dt: float) -> list[Frame]:
         """Run controller and physics for dt [s] (whole physics steps); return the frames sent."""
-        return self.controller.advance(dt)
+        frames = self.controller.advance(dt)
+        self._update_panel(dt)
+        return frames

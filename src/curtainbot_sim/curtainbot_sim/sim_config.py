@@ -43,6 +43,9 @@ class PanelConfig:
     capture_distance: float = 0.02
     fixture_gap: float = 0.005
     rack_clearance: float = 0.002
+    cup_area: float = 0.08
+    cup_friction: float = 0.5
+    mount_engage_time: float = 0.2
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,7 @@ class TimingConfig:
     ground_truth_period: float = 0.01
     max_command_lag: float = 0.006
     max_target_lag: float = 0.03
+    lockstep_timeout: float = 1.0
     real_time_factor: float = 1.0
 
 
@@ -123,18 +127,24 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         "panel.mass": config.panel.mass,
         "timing.publish_period": config.timing.publish_period,
         "timing.ground_truth_period": config.timing.ground_truth_period,
+        "panel.cup_area": config.panel.cup_area,
+        "panel.cup_friction": config.panel.cup_friction,
         **{f"panel.size[{i}]": v for i, v in enumerate(config.panel.size)},
     }
     for where, value in positive.items():
         if not value > 0.0:
             raise SimConfigError(f"{where} must be positive, got {value}")
+    if config.panel.mount_engage_time < 0.0:
+        raise SimConfigError("panel.mount_engage_time must not be negative")
     if config.timing.publish_period < config.physics.timestep:
         raise SimConfigError("timing.publish_period must be at least physics.timestep")
     timing = config.timing
     if config.physics.noslip_iterations < 0:
         raise SimConfigError("physics.noslip_iterations must not be negative")
-    if min(timing.real_time_factor, timing.max_command_lag, timing.max_target_lag) < 0.0:
-        raise SimConfigError("timing.real_time_factor, max_command_lag and max_target_lag must not be negative")
+    if min(timing.real_time_factor, timing.max_command_lag, timing.max_target_lag, timing.lockstep_timeout) < 0.0:
+        raise SimConfigError(
+            "timing.real_time_factor, max_command_lag, max_target_lag and lockstep_timeout must not be negative"
+        )
     return config
 
 

@@ -11,11 +11,20 @@ same at any real-time factor. The physics waits while the newest joint_commands 
 than `max_command_lag`, or the planner's newest end_effector_target older than
 `max_target_lag` (once each has spoken): a starved WBC or planner process slows the run
 down instead of leaving the machine without commands, as a real control cycle would not.
+Each gate gives up after `lockstep_timeout` of wall clock without a new message (a dead WBC
+or planner must not freeze the machine: the physics runs on at the real-time factor and the
+driver's watchdog acts as on the robot) and comes back with the next message (a restarted
+WBC); both logged once.
+
+The panel follows the gripper of the simulated controller (PC_Gripper from the driver),
+not the planner's end_effector_target. Its ground truth (what holds it: rack, suction,
+mount) goes to /sim only: topic `sim/panel_holders` (std_msgs/String, latched, on change,
+"free" or e.g. "suction,mount") and the `simulation` diagnostic. Fault injection for
+scenarios: service `sim/vacuum_leak` (std_srvs/SetBool: true opens a leak in the cup).
 """
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -25,8 +34,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from std_srvs.srv import SetBool
 
 from curtainbot_hydraulics.bus_layout import build_layout
 from curtainbot_hydraulics.can_database import default_database_path
@@ -37,6 +48,7 @@ from curtainbot_hydraulics.machine_host import MachineBuses, spin_with_driver
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
 from curtainbot_sim.exceptions import SimError
+from curtainbot_sim.lockstep import LockstepGate
 from curtainbot_sim.machine import SimulatedMachine
 from curtainbot_sim.scenarios import carry_arm_positions, config_file, initial_state, load_scenarios
 from curtainbot_sim.sim_config import load_sim_config
@@ -83,6 +95,7 @@ class SimulationNode(Node):
         self.real_time_factor = float(self.declare_parameter("real_time_factor", timing.real_time_factor).value)
         self.max_command_lag = float(self.declare_parameter("max_command_lag", timing.max_command_lag).value)
         self.max_target_lag = float(self.declare_parameter("max_target_lag", timing.max_target_lag).value)
+        self.lockstep_timeout = float(self.declare_parameter("lockstep_timeout", timing.lockstep_timeout).value)
         robot = load_robot_config(robot_path)
         codec = Codec.from_file(driver_config.dbc_file or default_database_path())
         layout = build_layout(driver_config.layout, robot.cylinder_names, driver_config.bitrate, driver_config.fd)
@@ -100,10 +113,13 @@ class SimulationNode(Node):
         self.period = timing.publish_period
         self.truth_every = max(1, round(timing.ground_truth_period / self.period))
         self.steps = 0
-        self.last_command_stamp = -math.inf
-        self.last_target_stamp = -math.inf
-        self.waits = 0  # steps deferred by the command-lag gate
+        self.gates = {
+            "joint_commands": LockstepGate(self.max_command_lag, self.lockstep_timeout),
+            "end_effector_target": LockstepGate(self.max_target_lag, self.lockstep_timeout),
+        }
+        self.waits = 0  # steps deferred by the lag gates
         self.events: list[str] = []
+        self._holders: tuple[str, ...] | None = None
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10)
         self.base_pub = self.create_publisher(Odometry, "base_state", qos)
@@ -111,6 +127,11 @@ class SimulationNode(Node):
         self.panel_pub = self.create_publisher(PoseStamped, "sim/panel_pose", 10)
         self.feet_pub = self.create_publisher(PoseArray, "sim/foot_positions", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
+        self.holders_pub = self.create_publisher(String, "sim/panel_holders", latched)
+        self.create_service(SetBool, "sim/vacuum_leak", self._vacuum_leak_callback)
         self.create_subscription(JointCommand, "joint_commands", self._command_callback, qos)
         self.create_subscription(EndEffectorTarget, "end_effector_target", self._target_callback, qos)
         self._odometry = Odometry()
@@ -130,14 +151,24 @@ class SimulationNode(Node):
 
     # Inputs --------------------------------------------------------------------------------
     def _command_callback(self, msg: JointCommand) -> None:
-        self.last_command_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._heard("joint_commands", msg)
 
     def _target_callback(self, msg: EndEffectorTarget) -> None:
-        self.last_target_stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        event = self.machine.set_suction(bool(msg.suction_on))
-        if event:
-            self.events.append(f"t={self.machine.time:.2f} s: {event}")
-            self.get_logger().info(event)
+        self._heard("end_effector_target", msg)  # only for the lag gate: the gripper switches the suction
+
+    def _heard(self, topic: str, msg) -> None:
+        if self.gates[topic].heard(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, time.monotonic()):
+            self.get_logger().info(f"{topic} again: lockstep resumes")
+
+    def _vacuum_leak_callback(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        if self.machine.controller.gripper is None:
+            response.success, response.message = False, "this machine has no gripper"
+            return response
+        self.machine.controller.inject_vacuum_leak(bool(request.data))
+        response.success = True
+        response.message = "vacuum leak open" if request.data else "vacuum leak closed"
+        self.get_logger().warning(f"fault injection: {response.message}")
+        return response
 
     # Stepping ------------------------------------------------------------------------------
     def _may_step(self) -> bool:
@@ -146,11 +177,13 @@ class SimulationNode(Node):
             allowed = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
             if now > allowed:
                 return False
-        for lag, stamp in (
-            (self.max_command_lag, self.last_command_stamp),
-            (self.max_target_lag, self.last_target_stamp),
-        ):
-            if lag > 0.0 and stamp > -math.inf and stamp < now - lag:
+        wall = time.monotonic()
+        for topic, gate in self.gates.items():
+            if gate.gave_up(wall):
+                self.get_logger().warning(
+                    f"no {topic} for {gate.timeout:.1f} s of wall clock: physics runs on without lockstep"
+                )
+            if gate.waits(now, wall):
                 self.waits += 1
                 return False
         return True
@@ -162,6 +195,13 @@ class SimulationNode(Node):
         if self.on_frames_sent is not None:
             self.on_frames_sent()
         self.steps += 1
+        for event in self.machine.events[len(self.events) :]:
+            self.events.append(event)
+            self.get_logger().info(event)
+        holders = self.machine.holders()
+        if holders != self._holders:
+            self._holders = holders
+            self.holders_pub.publish(String(data=",".join(holders) or "free"))
         self._publish()
 
     def _publish(self, force_truth: bool = False) -> None:
@@ -204,11 +244,21 @@ class SimulationNode(Node):
             KeyValue(key="real_time_factor", value=f"{factor:.3f}"),
             KeyValue(key="command_lag_waits", value=str(self.waits)),
             KeyValue(key="suction", value=str(self.machine.suction)),
+            KeyValue(key="panel_holders", value=",".join(self.machine.holders()) or "free"),
+            KeyValue(key="vacuum", value=f"{self._vacuum():.0f}"),
+            KeyValue(key="lockstep", value=self._lockstep_state()),
             KeyValue(key="panel_events", value="; ".join(self.events[-5:])),
         ]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = _stamp(self.machine.time)
         self.diagnostics_pub.publish(msg)
+
+    def _vacuum(self) -> float:
+        gripper = self.machine.controller.gripper
+        return gripper.vacuum if gripper is not None else 0.0
+
+    def _lockstep_state(self) -> str:
+        return ", ".join(f"{topic}: {'given up' if gate.given_up else 'on'}" for topic, gate in self.gates.items())
 
     def destroy_node(self) -> None:
         self.buses.close()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from curtainbot_hydraulics.driver_core import HydraulicsDriverCore
+from curtainbot_hydraulics.protocol import SuctionCommand
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.controller import WbcTargets, WholeBodyController
 from curtainbot_wbc.dynamics import RobotState
@@ -14,6 +15,12 @@ from curtainbot_wbc.tasks import FootTarget, FrameTarget
 
 PERIOD = 0.002  # [s] the WBC's and the simulation's publish period
 DRIVER_EVERY = 5  # 200 Hz set-points / feedback handling: the driver's control timer
+
+
+def suction_frame(codec, machine, command: SuctionCommand) -> tuple[int, int, bytes]:
+    """PC_Gripper on the gripper's channel (the driver's part, by hand here)."""
+    channel = machine.controller.gripper_channel
+    return channel, codec.frame_id("PC_Gripper"), codec.encode("PC_Gripper", {"suction": int(command)}, 0)
 
 
 def _state(machine, feedback) -> RobotState:
@@ -60,7 +67,7 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
             )
             ee_target = machine.ee_pose().position.copy()
         if machine.time > 0.5 and not machine.suction:
-            assert machine.set_suction(True) == "panel picked"
+            to_machine.append(suction_frame(codec, machine, SuctionCommand.ON))
             targets.payload_mass = 100.0  # the WBC carries it from here, as the planner's pick phase says
         command = wbc.step(state, targets)
         assert not command.fallback_active, command.fallback_reason
@@ -79,6 +86,6 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
     assert driver.machine.label == "ENABLED/ACTIVE"
     # Taking the 100 kg over from the rack dips the cup by a few mm (the hydraulic stiffness);
     # the loop brings it back under a millimetre within two seconds.
-    assert machine.suction and max(ee_errors) < 0.01
+    assert machine.holders() == ("suction",) and max(ee_errors) < 0.01
     assert max(ee_errors[-int(0.5 / PERIOD) :]) < 1e-3
     assert machine.base_pose().position[2] > 0.8

@@ -11,6 +11,7 @@ import pytest
 
 from curtainbot_model.cylinder_geometry import CylinderGeometry
 from curtainbot_sim.machine import MujocoPlant
+from curtainbot_sim.scene import weld_here
 
 
 def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine) -> None:
@@ -61,53 +62,117 @@ def _panel_in_ee(machine) -> np.ndarray:
     return rotation.T @ (panel.position - ee.position)
 
 
+def _run(machine, seconds: float) -> None:
+    for _ in range(round(seconds / 0.002)):
+        machine.advance(0.002)
+
+
+def _suction(machine, on: bool) -> None:
+    """The valve as PC_Gripper would switch it (the release as if the axes were ACTIVE)."""
+    machine.controller.gripper.command(True, release_allowed=True)
+    if not on:
+        assert machine.controller.gripper.command(False, release_allowed=True)
+
+
 def test_suction_picks_the_panel_without_a_jump_and_holds_it(robot, make_machine) -> None:
     machine = make_machine()
     offset = np.asarray(robot.payload_com_in_ee)
     assert _panel_in_ee(machine) == pytest.approx(offset, abs=1e-9)  # waits on its rack at the cup
-    assert machine.set_suction(True) == "panel picked"
+    _suction(machine, True)
+    machine.advance(0.002)
     eq = machine.scene.equality
-    assert machine.data.eq_active[eq["suction"]] and not machine.data.eq_active[eq["rack"]]
-    for _ in range(250):
-        machine.advance(0.002)
+    assert machine.holders() == ("rack", "suction") and machine.controller.gripper.panel_present
+    # The rack lets go when the pump-down reaches the hold threshold: 0.3 ln 2 = 0.21 s.
+    _run(machine, 0.19)
+    assert machine.data.eq_active[eq["rack"]]
+    _run(machine, 0.04)
+    assert machine.holders() == ("suction",) and any("panel picked" in e for e in machine.events)
+    _run(machine, 0.3)
     # Held with the rigidity of a suction cup: under a mm of give with the 100 kg panel.
     assert np.linalg.norm(_panel_in_ee(machine) - offset) < 1e-3
 
 
 def test_suction_out_of_reach_catches_nothing(make_machine) -> None:
     machine = make_machine()
-    machine.data.qpos[machine.scene.panel_qpos] += 0.1  # the panel 10 cm away along x
+    machine.data.qpos[machine.scene.panel_qpos] += 0.1  # the panel 10 cm away along x, on its rack
     mujoco.mj_forward(machine.model, machine.data)
-    assert "away" in machine.set_suction(True)
+    weld_here(machine.model, machine.data, machine.scene.equality["rack"])
+    _suction(machine, True)
+    _run(machine, 0.1)
     assert not machine.data.eq_active[machine.scene.equality["suction"]]
+    assert not machine.controller.gripper.panel_present and machine.controller.gripper.vacuum == 0.0
 
 
-def test_release_at_the_mark_mounts_elsewhere_drops(make_machine, scenarios) -> None:
+def test_the_cup_area_holds_100_kg_with_margin_and_slips_below_the_alarm(make_machine, sim_config) -> None:
+    machine = make_machine()
+    panel, weight = sim_config.panel, sim_config.panel.mass * machine.robot.gravity
+    hold = machine.controller.gripper.p
+    shear, pull = weight / (panel.cup_friction * panel.cup_area), weight / panel.cup_area  # wall / floor panel
+    assert hold.supply_vacuum > 3.0 * shear and shear < hold.hold_threshold and pull < shear
+    assert 0.0 <= machine.slip_vacuum() <= shear + 1e-6
+
+
+def test_a_leak_alarms_first_then_the_panel_slips_and_falls(make_machine) -> None:
+    machine = make_machine()
+    _suction(machine, True)
+    _run(machine, 1.0)
+    assert machine.holders() == ("suction",)
+    slip = machine.slip_vacuum()
+    gripper = machine.controller.gripper
+    assert slip < gripper.p.hold_threshold
+    machine.controller.inject_vacuum_leak()
+    alarm_at = None
+    height = machine.panel_pose().position[2]
+    while machine.holders():
+        machine.advance(0.002)
+        if alarm_at is None and gripper.vacuum_alarm:
+            alarm_at = machine.time
+        assert machine.time < 10.0
+    assert alarm_at is not None and alarm_at < machine.time
+    assert gripper.vacuum < slip and "slipped" in machine.events[-1] and not gripper.panel_present
+    _run(machine, 0.2)
+    assert machine.panel_pose().position[2] < height - 0.001  # onto its rack, 2 mm below (the robot never lifted it)
+
+
+def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_drops(make_machine, scenarios) -> None:
     mount = scenarios["wall_standing"].mount
     machine = make_machine("wall_standing")
-    machine.set_suction(True)
-    # Put the held panel at its mark: move the free panel there and re-weld.
+    eq = machine.scene.equality
+    # Put the panel, held, at its mark: move it there with the suction's weld off, then re-weld.
     panel_at_mark = mount.position + mount.rotation @ machine._panel_offset
     a = machine.scene.panel_qpos
-    machine.set_suction(False)
+    machine.data.eq_active[eq["rack"]] = 0
     machine.data.qpos[a : a + 3] = panel_at_mark
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, mount.rotation.reshape(9))
     machine.data.qpos[a + 3 : a + 7] = quat
     mujoco.mj_forward(machine.model, machine.data)
-    machine.data.eq_active[machine.scene.equality["suction"]] = 1  # held there
-    machine.suction = True
-    assert machine.set_suction(False).startswith("panel mounted 0.0 mm")
-    for _ in range(100):
+    weld_here(machine.model, machine.data, eq["suction"])
+    machine.data.eq_active[eq["suction"]] = 1
+    gripper = machine.controller.gripper
+    gripper.command(True, release_allowed=True)
+    gripper.panel_present, gripper.vacuum = True, gripper.p.supply_vacuum
+    _run(machine, 0.15)
+    assert machine.holders() == ("suction",)  # not yet mount_engage_time at the mark
+    _run(machine, 0.1)
+    assert machine.holders() == ("suction", "mount") and "clipped" in machine.events[-1]
+    _suction(machine, False)
+    while machine.holders() != ("mount",):  # vented below the slip vacuum: the cup lets go
         machine.advance(0.002)
-    assert np.linalg.norm(machine.panel_pose().position - panel_at_mark) < 1e-3
+        assert machine.time < 2.0
+    assert "released onto its mount" in machine.events[-1]
+    # The mount alone holds it (where the uncontrolled arm's pull left it: this arm is not at the mark).
+    mounted = machine.panel_pose().position
+    _run(machine, 0.3)
+    assert np.linalg.norm(machine.panel_pose().position - mounted) < 1e-3
 
     dropped = make_machine("wall_standing")
-    dropped.set_suction(True)
-    assert "falls" in dropped.set_suction(False)
+    _suction(dropped, True)
+    _run(dropped, 0.5)
+    _suction(dropped, False)
     height = dropped.panel_pose().position[2]
-    for _ in range(100):
-        dropped.advance(0.002)
+    _run(dropped, 0.3)
+    assert "falls" in dropped.events[-1] and not dropped.holders()
     assert dropped.panel_pose().position[2] < height - 0.02
 
 

@@ -1,5 +1,6 @@
 """The machine process's nodes over real DDS: the simulation owns the clock, publishes the
-base state and ground truth, waits for a silent WBC, and switches the suction on command."""
+base state and ground truth, waits for a lagging WBC but not for a dead one, leaves the
+suction to the gripper, and injects a vacuum leak on request."""
 
 from __future__ import annotations
 
@@ -13,8 +14,11 @@ from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import SetBool
 
 from curtainbot_model.model_report import standing_base_height
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
@@ -101,42 +105,66 @@ def test_clock_base_state_and_ground_truth(robot, machine_process) -> None:
         probe.close()
 
 
-def test_physics_waits_for_a_silent_wbc_and_resumes(robot, machine_process) -> None:
+def test_physics_waits_for_a_silent_wbc_gives_up_and_resumes(robot, machine_process) -> None:
     context, _, simulation = machine_process
     probe = Probe(context)
     publisher = probe.node.create_publisher(JointCommand, "joint_commands", 10)
     command = JointCommand(name=list(robot.joint_names))
+    gate = simulation.gates["joint_commands"]
     try:
         assert probe.spin_until(lambda: probe.clock() > 0.2, 30.0)
         command.header.stamp = probe.last["/clock"].clock
         publisher.publish(command)  # the driver rejects it (no values); the simulation sees its stamp
+        assert probe.spin_until(lambda: simulation.waits > 0, 10.0)
         stamped = probe.clock()
-        probe.spin_until(lambda: False, 1.5)
+        probe.spin_until(lambda: False, 0.5)  # well inside lockstep_timeout (1 s of wall clock)
         stalled = probe.clock()
         assert stalled <= stamped + simulation.max_command_lag + simulation.period + 0.05
-        assert simulation.waits > 0
+        assert not gate.given_up
 
-        # Lockstep: each command stamped with the newest tick releases the next one.
+        # The WBC stays silent: after lockstep_timeout of wall clock the physics runs on.
+        assert probe.spin_until(lambda: probe.clock() > stalled + 0.3, 30.0)
+        assert gate.given_up
+
+        # A restarted WBC (a new publisher): lockstep again, each command releases the next tick.
+        probe.node.destroy_publisher(publisher)
+        publisher = probe.node.create_publisher(JointCommand, "joint_commands", 10)
+
         def answer() -> bool:
             command.header.stamp = probe.last["/clock"].clock
             publisher.publish(command)
-            return probe.clock() > stalled + 0.02
+            return not gate.given_up
 
         assert probe.spin_until(answer, 10.0)
+        command.header.stamp = probe.last["/clock"].clock
+        publisher.publish(command)
+        stamped = command.header.stamp.sec + 1e-9 * command.header.stamp.nanosec
+        probe.spin_until(lambda: False, 0.5)
+        assert probe.clock() <= stamped + simulation.max_command_lag + simulation.period + 0.05
     finally:
         probe.close()
 
 
-def test_suction_command_picks_the_panel(machine_process) -> None:
+def test_the_planners_suction_flag_switches_nothing_and_a_vacuum_leak_is_injected(machine_process) -> None:
     context, _, simulation = machine_process
     probe = Probe(context)
     publisher = probe.node.create_publisher(EndEffectorTarget, "end_effector_target", 10)
+    holders: list[str] = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    probe.node.create_subscription(String, "sim/panel_holders", lambda msg: holders.append(msg.data), latched)
+    client = probe.node.create_client(SetBool, "sim/vacuum_leak")
     try:
-        assert probe.spin_until(lambda: probe.clock() > 0.1, 30.0)
+        assert probe.spin_until(lambda: probe.clock() > 0.1 and holders, 30.0)
+        assert holders == ["rack"]
         target = EndEffectorTarget(suction_on=True, payload_mass=100.0, phase="pick")
-        target.header.stamp = probe.last["/clock"].clock
-        picked = lambda: any("panel picked" in event for event in simulation.events)  # noqa: E731
-        assert probe.spin_until(lambda: publisher.publish(target) or picked(), 10.0), simulation.events
-        assert simulation.machine.suction
+        for _ in range(20):
+            target.header.stamp = probe.last["/clock"].clock
+            publisher.publish(target)
+            probe.spin_until(lambda: False, 0.02)
+        assert not simulation.machine.suction and holders == ["rack"]  # only PC_Gripper switches the valve
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(SetBool.Request(data=True))
+        assert probe.spin_until(future.done, 10.0)
+        assert future.result().success and simulation.machine.controller.faults.vacuum_leak
     finally:
         probe.close()
