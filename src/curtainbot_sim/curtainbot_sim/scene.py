@@ -6,8 +6,9 @@ The robot is the URDF that `curtainbot_model.urdf_generator` builds from config/
 static links kept (leg<i>_foot, ee_link stay bodies) and a free joint on base_link. Added
 here: the floor (flat, rough height field or one step), the panel (a free box with the
 WBC's plate mass), three weld constraints that move the panel between holders - `rack`
-(where it waits to be picked, active at start), `suction` (ee_link, switched by the
-suction command) and `mount` (the clips at its mark, caught at release) - and the mount
+(where it waits to be picked, active at start), `suction` (ee_link, following the
+controller's vacuum gripper) and `mount` (the clips at its mark, engaged while held
+there) - see machine.py - and the mount
 surface of the task: a wall, a ceiling or a floor slab `fixture_gap` beyond the panel's
 face at its mark. Collision groups: robot geoms (1) touch the floor; the panel (2)
 touches the floor and the fixtures, never the robot.
