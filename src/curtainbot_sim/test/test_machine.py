@@ -12,6 +12,7 @@ import pytest
 from curtainbot_model.cylinder_geometry import CylinderGeometry
 from curtainbot_sim.machine import MujocoPlant
 from curtainbot_sim.scene import weld_here
+from curtainbot_sim.sim_config import SimConfig
 
 
 def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine) -> None:
@@ -203,3 +204,10 @@ def test_hard_friction_holds_inside_the_cone_and_slides_outside(
         assert travel.min() > 0.05
     else:
         assert travel.max() < 5e-4
+
+
+def test_the_gripper_and_lockstep_keys_of_sim_yaml_are_the_defaults(sim_config) -> None:
+    defaults = SimConfig()
+    for key in ("cup_area", "cup_friction", "mount_engage_time"):
+        assert getattr(sim_config.panel, key) == getattr(defaults.panel, key), key
+    assert sim_config.timing.lockstep_timeout == defaults.timing.lockstep_timeout
