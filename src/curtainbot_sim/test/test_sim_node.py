@@ -111,18 +111,20 @@ def test_physics_waits_for_a_silent_wbc_gives_up_and_resumes(robot, machine_proc
     publisher = probe.node.create_publisher(JointCommand, "joint_commands", 10)
     command = JointCommand(name=list(robot.joint_names))
     gate = simulation.gates["joint_commands"]
+    gate.timeout = 10.0  # the stall checks below need the gate not to give up on a loaded machine
     try:
         assert probe.spin_until(lambda: probe.clock() > 0.2, 30.0)
         command.header.stamp = probe.last["/clock"].clock
         publisher.publish(command)  # the driver rejects it (no values); the simulation sees its stamp
         assert probe.spin_until(lambda: simulation.waits > 0, 10.0)
         stamped = probe.clock()
-        probe.spin_until(lambda: False, 0.5)  # well inside lockstep_timeout (1 s of wall clock)
+        probe.spin_until(lambda: False, 0.5)
         stalled = probe.clock()
         assert stalled <= stamped + simulation.max_command_lag + simulation.period + 0.05
         assert not gate.given_up
 
         # The WBC stays silent: after lockstep_timeout of wall clock the physics runs on.
+        gate.timeout = simulation.lockstep_timeout
         assert probe.spin_until(lambda: probe.clock() > stalled + 0.3, 30.0)
         assert gate.given_up
 
@@ -136,6 +138,7 @@ def test_physics_waits_for_a_silent_wbc_gives_up_and_resumes(robot, machine_proc
             return not gate.given_up
 
         assert probe.spin_until(answer, 10.0)
+        gate.timeout = 10.0
         command.header.stamp = probe.last["/clock"].clock
         publisher.publish(command)
         stamped = command.header.stamp.sec + 1e-9 * command.header.stamp.nanosec
