@@ -39,6 +39,7 @@ from curtainbot_model.urdf_generator import conservative_joint_limits
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.controller import WbcTargets, WholeBodyController
 from curtainbot_wbc.dynamics import RobotState
+from curtainbot_wbc.plausibility import PlausibilityLimits
 from curtainbot_wbc.tasks import FootTarget, FrameTarget
 
 BENCH = Path(__file__).resolve().parent
@@ -80,7 +81,9 @@ def run_ours(variant: str, cycles: int, backend: str = "daqp", trajectory: dict 
     trajectory = TRAJECTORY if trajectory is None else trajectory
     robot = load_robot_config(default_config_path())
     config = load_wbc_config(default_wbc_config_path())
-    config = dataclasses.replace(config, backend=backend)
+    # Synthetic targets beyond the plausibility limits (the saturating ones by far): the limits
+    # open, so that every cycle solves; their checks still run (inf bounds), and are timed.
+    config = dataclasses.replace(config, backend=backend, plausibility=PlausibilityLimits.unlimited())
     state = initial_state(robot)
     controller = WholeBodyController(robot, config, state.joint_positions.copy())
     dyn = controller.dynamics

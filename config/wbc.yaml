@@ -51,3 +51,28 @@ tasks:
     weight: 1.0e-6
   contact_forces:              # contact-force minimization [1/N^2]
     weight: 1.0e-8
+
+# Plausibility limits on the targets (README, "Plausibility limits", says why each number):
+# outside one the WBC rejects the input and holds (WbcStatus.mode HOLDING, the limit named in
+# fallback_reason, one WARN per episode). Distances are from the frame as measured this cycle.
+# The defaults of PlausibilityLimits are these numbers (a test keeps them equal).
+plausibility:
+  end_effector_position: 0.1        # [m] ee target from the measured ee_link (nominal <= 7 mm)
+  end_effector_orientation: 0.15    # [rad] (nominal <= 0.005)
+  trunk_position: 0.1               # [m] trunk target from the measured base_link (nominal <= 4 mm)
+  trunk_orientation: 0.15           # [rad] (nominal <= 0.001)
+  swing_foot_position: 0.15         # [m] each swing-foot target from the measured foot (nominal <= 12 mm)
+  trunk_height_min: 0.6             # [m] trunk target above the stance feet's ground contacts (planner: 0.70)
+  trunk_height_max: 1.05            # [m] (planner: 0.98)
+  trunk_linear_velocity: 0.5        # [m/s] (nominal <= 0.15)
+  trunk_angular_velocity: 0.3       # [rad/s] (nominal <= 0.095)
+  trunk_linear_acceleration: 0.5    # [m/s^2] (nominal <= 0.077)
+  trunk_angular_acceleration: 0.3   # [rad/s^2] (nominal <= 0.051)
+  end_effector_linear_velocity: 2.0       # [m/s] (nominal <= 0.74, the ceiling task's transfer)
+  end_effector_angular_velocity: 1.5      # [rad/s] (nominal <= 0.49)
+  end_effector_linear_acceleration: 1.5   # [m/s^2] (nominal <= 0.38)
+  end_effector_angular_acceleration: 1.0  # [rad/s^2] (nominal <= 0.25)
+  foot_velocity: 1.5                # [m/s] every foot's target (nominal <= 0.56)
+  foot_acceleration: 3.0            # [m/s^2] (nominal <= 0.93)
+  max_future_stamp: 0.05            # [s] an input's stamp at most this far ahead of the WBC's clock
+  frame_id: odom                    # header.frame_id of the targets and base_state

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +12,7 @@ import numpy as np
 import yaml
 
 from curtainbot_wbc.exceptions import WbcConfigError
+from curtainbot_wbc.plausibility import PlausibilityLimits
 
 TASK_NAMES = ("end_effector", "trunk", "swing_feet", "posture", "torque", "contact_forces")
 BACKENDS = ("daqp", "qpsolvers:daqp", "qpsolvers:proxqp", "qpsolvers:quadprog", "qpsolvers:osqp")
@@ -40,6 +42,7 @@ class WbcConfig:
     regularization: float
     integration_leak: float
     tasks: dict[str, TaskGains]
+    plausibility: PlausibilityLimits = dataclasses.field(default_factory=PlausibilityLimits)
 
     @property
     def period(self) -> float:
@@ -61,6 +64,23 @@ def _number(raw: dict[str, Any], key: str, positive: bool = True) -> float:
     if not math.isfinite(value) or (positive and value <= 0.0) or value < 0.0:
         raise WbcConfigError(f"wbc config: {key} must be a {'positive' if positive else 'non-negative'} number")
     return value
+
+
+def parse_plausibility(raw: Any) -> PlausibilityLimits:
+    """The `plausibility:` section; keys it leaves out keep PlausibilityLimits' defaults."""
+    if raw is None:
+        return PlausibilityLimits()
+    if not isinstance(raw, dict):
+        raise WbcConfigError("wbc config: plausibility must be a mapping")
+    known = {item.name for item in dataclasses.fields(PlausibilityLimits)}
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise WbcConfigError(f"wbc config: unknown plausibility keys {unknown}; known: {', '.join(sorted(known))}")
+    try:
+        values = {key: (str(value) if key == "frame_id" else float(value)) for key, value in raw.items()}
+    except (TypeError, ValueError) as error:
+        raise WbcConfigError(f"wbc config: plausibility: {error}") from error
+    return PlausibilityLimits(**values)
 
 
 def parse_wbc_config(raw: dict[str, Any]) -> WbcConfig:
@@ -108,6 +128,7 @@ def parse_wbc_config(raw: dict[str, Any]) -> WbcConfig:
         regularization=_number(raw, "regularization"),
         integration_leak=_number(raw, "integration_leak", positive=False),
         tasks=tasks,
+        plausibility=parse_plausibility(raw.get("plausibility")),
     )
     if config.normal_force_min >= config.normal_force_max:
         raise WbcConfigError("wbc config: normal_force_min must be below normal_force_max")

@@ -17,6 +17,7 @@ command and reports why.
 from __future__ import annotations
 
 import contextlib
+import enum
 import math
 import time
 from dataclasses import dataclass, field
@@ -31,9 +32,10 @@ from curtainbot_model.support_polygon import support_margin
 from curtainbot_wbc.config import WbcConfig
 from curtainbot_wbc.desired_state import integrate_desired, project_stance_legs
 from curtainbot_wbc.dynamics import RobotState, WholeBodyDynamics
-from curtainbot_wbc.exceptions import InvalidInputError, SolverError
+from curtainbot_wbc.exceptions import ImplausibleInputError, InvalidInputError, SolverError
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, LevelResult, PhysicalConstraints, StackedLevels, TaskLevel
 from curtainbot_wbc.physical_rows import actuated_torques, all_finite, fill_acceleration_bounds, fill_physical_rows
+from curtainbot_wbc.plausibility import Rejection, exceeds, height_violation, motion_violation
 from curtainbot_wbc.qp_backends import INFINITY, make_backend
 from curtainbot_wbc.tasks import (
     FootTarget,
@@ -66,6 +68,23 @@ def _orthonormality_error(rotation: np.ndarray) -> float:
     return orthonormality_error(matrix) if matrix.shape == (3, 3) else math.inf
 
 
+@numba.njit(cache=True)
+def mean_height(points: np.ndarray) -> float:
+    """Mean z of the rows of an (n, 3) array (numpy's slice and mean cost ~4 us)."""
+    total = 0.0
+    for i in range(points.shape[0]):
+        total += points[i, 2]
+    return total / max(points.shape[0], 1)
+
+
+class CommandMode(enum.IntEnum):
+    """What a cycle's command is (WbcStatus.mode)."""
+
+    CONTROLLING = 0  # the QP's solution for the targets
+    HOLDING = 1  # an input missing, stale, invalid or implausible: the last safe posture
+    FALLBACK = 2  # the solve failed: the last good command
+
+
 @dataclass
 class WbcTargets:
     """The planner's targets for one cycle (all in odom)."""
@@ -91,6 +110,8 @@ class WbcCommand:
     support_margin: float = 0.0  # [m]
     cycle_time: float = 0.0  # [s]
     fallback_reason: str = ""  # non-empty when this is the last good command held
+    mode: CommandMode = CommandMode.CONTROLLING
+    rejection: Rejection | None = None  # the plausibility limit an input broke (HOLDING)
 
     @property
     def fallback_active(self) -> bool:
@@ -198,6 +219,9 @@ class WholeBodyController:
         self.failed_solves = 0
         self._state_size = 13 + 2 * len(robot.joints)  # the flat inputs' state values, then the targets'
         self._input_size = self._state_size + 2 * 24 + 9 * len(robot.legs)
+        self.limits = config.plausibility
+        self._motion_bounds = self.limits.motion_bounds()
+        self._foot_radius = sum(leg.foot_radius for leg in robot.legs) / len(robot.legs)  # [m]
         self._layouts: dict[tuple[int, ...], _Layout] = {}
         self._last_good: WbcCommand | None = None
         self._desired_q: np.ndarray | None = None
@@ -225,7 +249,7 @@ class WholeBodyController:
         ]
         trunk, ee = (FrameTarget.at_rest(dyn.frame_placement(f)) for f in (dyn.base_frame, dyn.ee_frame))
         # A configuration this pose does not suit: what is left compiles in the first cycle.
-        with contextlib.suppress(SolverError):
+        with contextlib.suppress(SolverError, InvalidInputError):
             self.compute(state, WbcTargets(trunk, ee, feet))
         self._desired_q = self._desired_v = None
 
@@ -272,6 +296,9 @@ class WholeBodyController:
             )
         if not all_finite(flat[: self._state_size], flat[self._state_size :]):
             raise InvalidInputError("state or targets: non-finite values")
+        rejection = motion_violation(flat[self._state_size :], self._motion_bounds)
+        if rejection is not None:
+            raise ImplausibleInputError(rejection)
         x, y, z, w = np.asarray(state.base_orientation, dtype=float).tolist()
         if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) > 1e-3:
             raise InvalidInputError("state.base_orientation: not a unit quaternion")
@@ -305,6 +332,10 @@ class WholeBodyController:
         joint_q, joint_v = q[dyn.q_index], v[actuated]
         jc, drift, feet = layout.contact_jacobian, layout.contact_drift, layout.foot_positions
         dyn.contact_rows(layout.stance_legs, jc, drift, feet)
+        ground = mean_height(feet) - self._foot_radius  # feet holds the stance spheres' centres
+        height = height_violation(self.limits, float(targets.trunk.position[2]) - ground)
+        if height is not None:
+            raise ImplausibleInputError(height)
         mass, nle = dyn.mass_matrix, dyn.nonlinear_effects
         tau_low, tau_high, speed = self.cylinders.joint_limits(joint_q)
         torque_matrix, torque_vector = layout.blocks["torque"]
@@ -326,10 +357,15 @@ class WholeBodyController:
             ),
             fill_frame_task(*blocks["trunk"], dyn.frame(dyn.base_frame), v, targets.trunk, tasks["trunk"], "trunk"),
         ]  # fmt: skip
-        swing_error = 0.0
+        self._check_distances(errors[0], errors[1])
+        swing_error, limit = 0.0, self.limits.swing_foot_position
         for leg, (matrix, vector) in zip(layout.swing, layout.swing_rows):
             foot = dyn.frame(dyn.foot_frames[leg])
             error = fill_foot_task(matrix, vector, foot, v, targets.feet[leg], tasks["swing_feet"])
+            if error > limit:
+                raise ImplausibleInputError(
+                    exceeds(f"swing_foot_targets[{self.robot.legs[leg].name}]", "swing_foot_position", error, limit)
+                )
             swing_error = max(swing_error, error)
         errors.append(TaskError("swing_feet", swing_error, 0.0))
         errors.append(
@@ -355,6 +391,20 @@ class WholeBodyController:
             support_margin=support_margin(dyn.center_of_mass(), feet),
             cycle_time=time.perf_counter() - started,
         )
+
+    def _check_distances(self, end_effector: TaskError, trunk: TaskError) -> None:
+        """Targets too far from their measured frames (the tasks' errors) are rejected."""
+        limits = self.limits
+        for rejection in (
+            exceeds("end_effector_target", "end_effector_position", end_effector.linear, limits.end_effector_position),
+            exceeds(
+                "end_effector_target", "end_effector_orientation", end_effector.angular, limits.end_effector_orientation
+            ),
+            exceeds("trunk_target", "trunk_position", trunk.linear, limits.trunk_position),
+            exceeds("trunk_target", "trunk_orientation", trunk.angular, limits.trunk_orientation),
+        ):
+            if rejection is not None:
+                raise ImplausibleInputError(rejection)
 
     def _integrate(
         self, layout: _Layout, joint_q: np.ndarray, joint_v: np.ndarray, joint_vdot: np.ndarray
@@ -387,13 +437,23 @@ class WholeBodyController:
         a failed solve the last good command (the measured posture if there is none)."""
         try:
             command = self.compute(state, targets)
-        except (InvalidInputError, SolverError) as error:
-            self.failed_solves += isinstance(error, SolverError)
+        except ImplausibleInputError as error:
+            return self.hold(state, str(error), rejection=error.rejection)
+        except InvalidInputError as error:
             return self.hold(state, str(error))
+        except SolverError as error:
+            self.failed_solves += 1
+            return self.hold(state, str(error), CommandMode.FALLBACK)
         self._last_good = command
         return command
 
-    def hold(self, state: RobotState | None, reason: str) -> WbcCommand:
+    def hold(
+        self,
+        state: RobotState | None,
+        reason: str,
+        mode: CommandMode = CommandMode.HOLDING,
+        rejection: Rejection | None = None,
+    ) -> WbcCommand:
         """The last good command with zero motion, or the measured posture if none yet."""
         joints = len(self.robot.joints)
         forces: dict[int, np.ndarray] = {}
@@ -417,4 +477,6 @@ class WholeBodyController:
             base_acceleration=np.zeros(6),
             contact_forces=dict(forces),
             fallback_reason=reason,
+            mode=mode,
+            rejection=rejection,
         )

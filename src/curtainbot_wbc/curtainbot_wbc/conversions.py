@@ -20,7 +20,7 @@ from curtainbot_msgs.msg import (
     WbcLevelStatus,
     WbcStatus,
 )
-from curtainbot_wbc.controller import WbcCommand, WbcTargets
+from curtainbot_wbc.controller import CommandMode, WbcCommand, WbcTargets
 from curtainbot_wbc.dynamics import RobotState
 from curtainbot_wbc.exceptions import InvalidInputError
 from curtainbot_wbc.tasks import FootTarget, FrameTarget
@@ -117,6 +117,13 @@ def joint_command(command: WbcCommand, joint_names: tuple[str, ...], stamp: Time
     return msg
 
 
+STATUS_MODES = {
+    CommandMode.CONTROLLING: WbcStatus.MODE_CONTROLLING,
+    CommandMode.HOLDING: WbcStatus.MODE_HOLDING,
+    CommandMode.FALLBACK: WbcStatus.MODE_FALLBACK,
+}
+
+
 def wbc_status(
     command: WbcCommand,
     leg_names: tuple[str, ...],
@@ -160,6 +167,7 @@ def wbc_status(
         entry.friction_ratio = math.hypot(force[0], force[1]) / (friction * normal)
         msg.contact_forces.append(entry)
     msg.support_margin = float(command.support_margin) if math.isfinite(command.support_margin) else -1.0e9
+    msg.mode = STATUS_MODES[command.mode]
     msg.fallback_active = command.fallback_active
     msg.fallback_reason = command.fallback_reason
     msg.failed_solves = failed_solves

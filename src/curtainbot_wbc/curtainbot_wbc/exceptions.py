@@ -15,6 +15,14 @@ class InvalidInputError(WbcError):
     """A state or target is non-finite, wrongly sized or out of range."""
 
 
+class ImplausibleInputError(InvalidInputError):
+    """A well-formed target outside a plausibility limit; carries the typed Rejection."""
+
+    def __init__(self, rejection) -> None:  # plausibility.Rejection (not imported: no cycle)
+        super().__init__(str(rejection))
+        self.rejection = rejection
+
+
 class SolverError(WbcError):
     """The QP backend failed on a level; carries the level and the backend's status."""
 

@@ -4,9 +4,11 @@ Subscribes to the planner's targets (trunk_target, end_effector_target,
 swing_foot_targets) and the state (joint_states, base_state); publishes joint_commands
 every cycle, wbc_status at status_rate (and when a hold starts or ends), diagnostics at
 2 Hz. Inputs that are missing, stale (stamp older than
-stale_timeout on the node's clock, sim time included) or invalid hold the last safe
-posture; the reason is logged once per episode and reported on wbc_status and
-diagnostics. The solve itself never produces a non-finite command (the core falls back).
+stale_timeout on the node's clock, sim time included, or ahead of it by more than
+plausibility.max_future_stamp), invalid or implausible (config/wbc.yaml `plausibility`)
+hold the last safe posture; the reason is logged once per episode (a WARN when it starts,
+an INFO when it ends) and reported on wbc_status (mode, fallback_reason) and diagnostics.
+The solve itself never produces a non-finite command (the core falls back).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTarget
 from curtainbot_wbc import conversions
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.control_cycle import INPUTS, ControlCycle
-from curtainbot_wbc.controller import WholeBodyController
+from curtainbot_wbc.controller import CommandMode, WholeBodyController
 from curtainbot_wbc.exceptions import WbcError
 
 
@@ -57,7 +59,7 @@ class WbcNode(Node):
         self.command_publisher = self.create_publisher(JointCommand, "joint_commands", qos)
         self.status_publisher = self.create_publisher(WbcStatus, "wbc_status", qos)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self._episode_reason = ""
+        self._episode: tuple = ()  # what the node is holding for; () while controlling
         self._diagnostics_every = max(1, round(rate / 2.0))  # 2 Hz, and at every change of episode
         self._status_every = max(1, round(rate / min(self.config.status_rate, rate)))
         self._cycle = 0
@@ -67,7 +69,7 @@ class WbcNode(Node):
     def control_callback(self) -> None:
         now_msg = self.get_clock().now().to_msg()
         command = self.cycle.run(self.latest, conversions.stamp_seconds(now_msg))
-        changed = self._report_episode(command.fallback_reason)
+        changed = self._report_episode(command)
         self.command_publisher.publish(conversions.joint_command(command, self.robot.joint_names, now_msg))
         if changed or self._cycle % self._status_every == 0:
             self._publish_status(command, now_msg)
@@ -88,14 +90,16 @@ class WbcNode(Node):
             )
         )
 
-    def _report_episode(self, reason: str) -> bool:
-        """Log a fallback once when it starts and once when it ends; True on a change."""
-        changed = bool(reason) != bool(self._episode_reason)
-        if reason and not self._episode_reason:
-            self.get_logger().warning(f"holding the last safe posture: {reason}")
-        elif not reason and self._episode_reason:
+    def _report_episode(self, command) -> bool:
+        """Log a hold once when it starts (a new episode: another mode or another broken
+        plausibility limit) and once when it ends; True on a change."""
+        episode = episode_key(command)
+        changed = episode != self._episode
+        if changed and episode:
+            self.get_logger().warning(f"holding the last safe posture: {command.fallback_reason}")
+        elif changed:
             self.get_logger().info("inputs valid again: controlling")
-        self._episode_reason = reason
+        self._episode = episode
         return changed
 
     def _publish_diagnostics(self, command, stamp) -> None:
@@ -111,11 +115,26 @@ class WbcNode(Node):
             KeyValue(key="cycle_time_s", value=f"{command.cycle_time:.6f}"),
             KeyValue(key="failed_solves", value=str(self.controller.failed_solves)),
             KeyValue(key="support_margin_m", value=f"{command.support_margin:.4f}"),
+            KeyValue(key="mode", value=command.mode.name),
         ]
+        if command.rejection is not None:
+            status.values += [
+                KeyValue(key="rejected_input", value=command.rejection.input),
+                KeyValue(key="rejected_limit", value=command.rejection.limit),
+            ]
         array = DiagnosticArray()
         array.header.stamp = stamp
         array.status = [status]
         self.diagnostics_publisher.publish(array)
+
+
+def episode_key(command) -> tuple:
+    """() while controlling; else the mode and, for a broken plausibility limit, its input and
+    limit (the reason's text changes every cycle with the values, the key does not)."""
+    if command.mode == CommandMode.CONTROLLING:
+        return ()
+    rejection = command.rejection
+    return (command.mode,) if rejection is None else (command.mode, rejection.input, rejection.limit)
 
 
 def main(args: list[str] | None = None) -> int:

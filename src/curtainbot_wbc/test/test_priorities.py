@@ -10,9 +10,16 @@ import pytest
 import qpsolvers
 
 from curtainbot_wbc.hierarchical_qp import HierarchicalQp, PhysicalConstraints, TaskLevel
+from curtainbot_wbc.plausibility import PlausibilityLimits
 from curtainbot_wbc.qp_backends import INFINITY, PRIMAL_TOLERANCE, make_backend
 
 TRIPOD_SWING = (1, 3, 5)  # leg2, leg4, leg6 swing; leg1, leg3, leg5 stand
+
+
+@pytest.fixture
+def make_controller(make_controller):
+    """These tests ask for unreachable targets on purpose: the plausibility limits are open."""
+    return lambda **overrides: make_controller(**{"plausibility": PlausibilityLimits.unlimited(), **overrides})
 
 
 def _conflicting_targets(controller, state, rest_targets):

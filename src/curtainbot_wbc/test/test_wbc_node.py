@@ -1,8 +1,10 @@
 """The wbc node over real DDS on localhost: commands at its rate from valid inputs, hold
-with a reported reason on stale or non-finite inputs, recovery, and it keeps running."""
+with a reported reason (and mode) on stale, future, non-finite or implausible inputs,
+recovery, and it keeps running."""
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 
@@ -13,6 +15,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -54,9 +57,10 @@ class InputPublisher:
             entry.position.x, entry.position.y, entry.position.z = (float(v) for v in foot.position)
             self.feet.feet.append(entry)
         self.joint_velocity = [0.0] * len(joint_names)
+        self.stamp_offset: dict[str, float] = {}  # [s] added to a topic's stamp
 
     def publish(self, topics=None) -> None:
-        stamp = self.node.get_clock().now().to_msg()
+        now = self.node.get_clock().now()
         joints = JointState(
             name=list(self.joint_names),
             position=self.state.joint_positions.tolist(),
@@ -75,7 +79,8 @@ class InputPublisher:
         }
         for topic, msg in messages.items():
             if topics is None or topic in topics:
-                msg.header.stamp = stamp
+                offset = Duration(nanoseconds=round(1e9 * self.stamp_offset.get(topic, 0.0)))
+                msg.header.stamp = (now + offset).to_msg()
                 self.publishers[topic].publish(msg)
 
 
@@ -144,6 +149,71 @@ def test_commands_from_valid_inputs_then_hold_on_stale_then_recover(graph) -> No
     count = len(received["status"])
     _run(executor, inputs, 0.8)
     assert not received["status"][-1].fallback_active
+    assert received["status"][-1].mode == WbcStatus.MODE_CONTROLLING
+
+
+def _run_until(executor, inputs, condition, timeout: float = 10.0, every: float = 0.02) -> bool:
+    """Publish the inputs every `every` s and spin until `condition()` holds (False at timeout)."""
+    deadline = time.monotonic() + timeout
+    next_publish = 0.0
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        if time.monotonic() >= next_publish:
+            inputs.publish()
+            next_publish = time.monotonic() + every
+        executor.spin_once(timeout_sec=0.005)
+    return condition()
+
+
+def _ahead(stamp_offset):
+    return lambda inputs: inputs.stamp_offset.update(stamp_offset)
+
+
+def _swing_up(inputs):
+    foot = inputs.feet.feet[1]
+    foot.in_contact = False
+    foot.position.z += 0.5
+
+
+# (change to the inputs, the limit the node must name); each is undone by a fresh InputPublisher state.
+IMPLAUSIBLE = [
+    (lambda i: setattr(i.ee.pose.position, "x", i.ee.pose.position.x + 0.5), "end_effector_position"),
+    (lambda i: setattr(i.trunk.pose.position, "z", -0.3), "trunk_height"),
+    (lambda i: setattr(i.trunk.twist.linear, "x", 1e3), "trunk_linear_velocity"),
+    (lambda i: setattr(i.ee.accel.angular, "z", 50.0), "end_effector_angular_acceleration"),
+    (_swing_up, "swing_foot_position"),
+    (lambda i: setattr(i.feet.header, "frame_id", "map"), "frame_id"),
+    (_ahead({"trunk_target": 1000.0}), "max_future_stamp"),
+    (_ahead({"joint_states": -0.5}), "stale_timeout"),
+]
+
+
+@pytest.mark.timeout(120)
+def test_implausible_inputs_hold_naming_the_limit_and_recover(graph) -> None:
+    """Each kind of limit over DDS: the node holds (MODE_HOLDING, the limit in the reason and
+    the diagnostic), commands stay the last good posture, and it controls again after."""
+    executor, inputs, received, _ = graph
+    status, diagnostics = received["status"], received["diagnostics"]
+    controlling = lambda: bool(status) and status[-1].mode == WbcStatus.MODE_CONTROLLING  # noqa: E731
+    assert _run_until(executor, inputs, controlling)
+    for change, limit in IMPLAUSIBLE:
+        saved = (copy.deepcopy(inputs.trunk), copy.deepcopy(inputs.ee), copy.deepcopy(inputs.feet))
+        change(inputs)
+        held = lambda: status[-1].mode == WbcStatus.MODE_HOLDING and limit in status[-1].fallback_reason  # noqa: E731,B023
+        assert _run_until(executor, inputs, held), (limit, status[-1].mode, status[-1].fallback_reason)
+        assert status[-1].fallback_active and all(v == 0.0 for v in received["commands"][-1].velocity)
+        named = (
+            lambda: any(  # noqa: E731
+                k.key == "rejected_limit" and k.value == limit
+                for d in diagnostics[-2:]
+                for k in d.status[0].values  # noqa: B023
+            )
+        )
+        assert _run_until(executor, inputs, named), limit
+        inputs.trunk, inputs.ee, inputs.feet = saved
+        inputs.stamp_offset.clear()
+        assert _run_until(executor, inputs, controlling), (limit, status[-1].fallback_reason)
 
 
 @pytest.mark.timeout(60)
