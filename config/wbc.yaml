@@ -61,7 +61,7 @@ plausibility:
   end_effector_orientation: 0.15    # [rad] (nominal <= 0.005)
   trunk_position: 0.1               # [m] trunk target from the measured base_link (nominal <= 4 mm)
   trunk_orientation: 0.15           # [rad] (nominal <= 0.001)
-  swing_foot_position: 0.15         # [m] each swing-foot target from the measured foot (nominal <= 12 mm)
+  swing_foot_position: 0.15         # [m] each swing-foot target from the measured foot (nominal <= 19 mm)
   trunk_height_min: 0.6             # [m] trunk target above the stance feet's ground contacts (planner: 0.70)
   trunk_height_max: 1.05            # [m] (planner: 0.98)
   trunk_linear_velocity: 0.5        # [m/s] (nominal <= 0.15)

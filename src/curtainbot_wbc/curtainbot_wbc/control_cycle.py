@@ -1,8 +1,8 @@
 """One cycle of the wbc node from its latest input messages, without ROS: missing inputs,
 stale or future stamps and frames other than odom hold, the messages become the core's
 state and targets, the posture reference is the posture of the first usable cycle, then
-the controller steps. The node runs it on its
-timer; curtainbot_bags' regression re-runs it over a bag's recorded inputs."""
+the controller steps. The node runs it on its timer; curtainbot_bags' regression re-runs it
+over a bag's recorded inputs."""
 
 from __future__ import annotations
 

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from curtainbot_wbc.plausibility import Rejection
+
 
 class WbcError(Exception):
     """Root of every error raised by curtainbot_wbc."""
@@ -18,7 +23,7 @@ class InvalidInputError(WbcError):
 class ImplausibleInputError(InvalidInputError):
     """A well-formed target outside a plausibility limit; carries the typed Rejection."""
 
-    def __init__(self, rejection) -> None:  # plausibility.Rejection (not imported: no cycle)
+    def __init__(self, rejection: Rejection) -> None:
         super().__init__(str(rejection))
         self.rejection = rejection
 

@@ -104,3 +104,35 @@ def test_orientations_are_checked(make_controller, standing_state, rest_targets)
         target.rotation = change(rotation)
         reason = controller.step(standing_state, targets).fallback_reason
         assert reason == f"targets.{name}: rotation is not orthonormal"
+
+
+def test_wbc_status_mode_says_what_the_command_is(make_controller, standing_state, rest_targets) -> None:
+    """CONTROLLING for a solution, HOLDING for bad input (with the limit on a plausibility
+    rejection), FALLBACK for a failed solve, as WbcStatus.mode's constants."""
+    from curtainbot_msgs.msg import WbcStatus
+    from curtainbot_wbc import conversions
+    from curtainbot_wbc.exceptions import SolverError
+
+    controller = make_controller()
+    legs = tuple(leg.name for leg in controller.robot.legs)
+    targets = rest_targets(controller, standing_state)
+
+    def status(command) -> WbcStatus:
+        return conversions.wbc_status(command, legs, controller.config.levels, {}, 0.4, 0, WbcStatus().header.stamp)
+
+    assert status(controller.step(standing_state, targets)).mode == WbcStatus.MODE_CONTROLLING
+    far = rest_targets(controller, standing_state)
+    far.end_effector.position = far.end_effector.position + np.array([0.0, 0.0, 0.5])
+    held = status(controller.step(standing_state, far))
+    assert held.mode == WbcStatus.MODE_HOLDING and held.fallback_active
+    assert "end_effector_position" in held.fallback_reason
+    bad = rest_targets(controller, standing_state)
+    bad.trunk.position = np.full(3, np.nan)
+    assert status(controller.step(standing_state, bad)).mode == WbcStatus.MODE_HOLDING
+
+    def failing(*args, **kwargs):
+        raise SolverError("forced failure", 2, "forced")
+
+    controller.solver.solve = failing
+    failed = status(controller.step(standing_state, targets))
+    assert failed.mode == WbcStatus.MODE_FALLBACK and failed.fallback_active

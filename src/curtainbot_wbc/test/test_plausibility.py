@@ -135,20 +135,6 @@ def test_the_measured_cases_of_issue_13_are_rejected(tripod, standing_state, mak
         assert held.mode == CommandMode.HOLDING and held.rejection.limit == limit, held.fallback_reason
 
 
-def test_a_failed_solve_is_fallback_not_holding(make_controller, standing_state, rest_targets) -> None:
-    controller = make_controller()
-    targets = rest_targets(controller, standing_state)
-    assert controller.step(standing_state, targets).mode == CommandMode.CONTROLLING
-
-    def failing(*args, **kwargs):
-        from curtainbot_wbc.exceptions import SolverError
-
-        raise SolverError("forced", 2, "forced")
-
-    controller.solver.solve = failing
-    assert controller.step(standing_state, targets).mode == CommandMode.FALLBACK
-
-
 _UNIT = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1)
 
 

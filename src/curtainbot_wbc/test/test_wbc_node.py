@@ -5,6 +5,7 @@ recovery, and it keeps running."""
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import time
 
@@ -195,22 +196,24 @@ def test_implausible_inputs_hold_naming_the_limit_and_recover(graph) -> None:
     the diagnostic), commands stay the last good posture, and it controls again after."""
     executor, inputs, received, _ = graph
     status, diagnostics = received["status"], received["diagnostics"]
-    controlling = lambda: bool(status) and status[-1].mode == WbcStatus.MODE_CONTROLLING  # noqa: E731
+
+    def controlling() -> bool:
+        return bool(status) and status[-1].mode == WbcStatus.MODE_CONTROLLING
+
+    def held(limit: str) -> bool:
+        return status[-1].mode == WbcStatus.MODE_HOLDING and limit in status[-1].fallback_reason
+
+    def named(limit: str) -> bool:
+        values = [k for d in diagnostics[-2:] for k in d.status[0].values]
+        return any(k.key == "rejected_limit" and k.value == limit for k in values)
+
     assert _run_until(executor, inputs, controlling)
     for change, limit in IMPLAUSIBLE:
         saved = (copy.deepcopy(inputs.trunk), copy.deepcopy(inputs.ee), copy.deepcopy(inputs.feet))
         change(inputs)
-        held = lambda: status[-1].mode == WbcStatus.MODE_HOLDING and limit in status[-1].fallback_reason  # noqa: E731,B023
-        assert _run_until(executor, inputs, held), (limit, status[-1].mode, status[-1].fallback_reason)
+        assert _run_until(executor, inputs, functools.partial(held, limit)), (limit, status[-1].fallback_reason)
         assert status[-1].fallback_active and all(v == 0.0 for v in received["commands"][-1].velocity)
-        named = (
-            lambda: any(  # noqa: E731
-                k.key == "rejected_limit" and k.value == limit
-                for d in diagnostics[-2:]
-                for k in d.status[0].values  # noqa: B023
-            )
-        )
-        assert _run_until(executor, inputs, named), limit
+        assert _run_until(executor, inputs, functools.partial(named, limit)), limit
         inputs.trunk, inputs.ee, inputs.feet = saved
         inputs.stamp_offset.clear()
         assert _run_until(executor, inputs, controlling), (limit, status[-1].fallback_reason)
