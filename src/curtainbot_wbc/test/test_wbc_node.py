@@ -283,3 +283,21 @@ def test_sim_time_drives_the_control_rate(make_controller, standing_state, rest_
         wbc.destroy_node()
         sim.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_one_episode_per_mode_and_broken_limit(make_controller, standing_state, rest_targets) -> None:
+    """The WARN is logged when the episode key changes: the same limit with another value is
+    the same episode, another limit or mode a new one, controlling none."""
+    from curtainbot_wbc.wbc_node import episode_key
+
+    controller = make_controller()
+    keys = []
+    for offset, twist in ((0.0, 0.0), (0.5, 0.0), (0.7, 0.0), (0.0, 1e3)):
+        targets = rest_targets(controller, standing_state)
+        targets.end_effector.position = targets.end_effector.position + np.array([offset, 0.0, 0.0])
+        targets.trunk.linear_velocity = np.array([twist, 0.0, 0.0])
+        keys.append(episode_key(controller.step(standing_state, targets)))
+    stale = episode_key(controller.hold(standing_state, "no trunk_target received yet"))
+    assert keys[0] == () and keys[1] == keys[2] != keys[3] and stale not in keys
+    assert keys[1][1:] == ("end_effector_target", "end_effector_position")
+    assert keys[3][1:] == ("trunk_target", "trunk_linear_velocity")
