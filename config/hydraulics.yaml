@@ -24,6 +24,13 @@ hydraulics_driver:
     enable_timeout: 1.0
     stopping_time: 0.1
     max_activation_error: 0.02
+    max_command_age: 0.02         # joint_commands older than this by their stamp (driver's clock): rejected
+    max_command_future: 0.005     # ... or stamped further ahead than this: rejected
+    clamp_warning_margin: 0.005   # [m] of extension: clamping a command by more is a WARN per episode
+    status_rate: 50.0             # driver_status (and at every change)
+    gripper_period: 0.02          # PC_Gripper (and at once on a change)
+    vacuum_hold_threshold: 40000.0  # [Pa] below it, suction on and panel present: VACUUM_LOST
+    vacuum_build_time: 1.0        # pump-down allowance after suction on with the panel present
     reopen_backoff_initial: 0.05
     reopen_backoff_max: 2.0
     max_bus_load: 0.7

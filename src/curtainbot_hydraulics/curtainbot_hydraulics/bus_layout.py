@@ -21,6 +21,7 @@ from curtainbot_hydraulics.exceptions import HydraulicsConfigError
 LAYOUT_NAMES = ("legs_left_right_arm", "legs_arm", "single")
 LEFT_LEGS = ("leg2", "leg3", "leg4")  # leg 1 front-right, counter-clockwise from above
 RIGHT_LEGS = ("leg1", "leg5", "leg6")
+MANIPULATOR_PREFIX = "manip_"  # the manipulator's cylinders; the vacuum gripper's frames share their channel
 
 
 @dataclass(frozen=True)
@@ -86,3 +87,11 @@ def build_layout(
     return BusLayout(
         name, tuple(ChannelSpec(channel, group, bitrate, fd, data_bitrate if fd else 0) for channel, group in groups)
     )
+
+
+def gripper_channel(layout: BusLayout, cylinder_names: Sequence[str]) -> int | None:
+    """The channel of the manipulator's cylinders, which carries the gripper's frames (None without them)."""
+    for k, channel in enumerate(layout.channels):
+        if any(cylinder_names[i].startswith(MANIPULATOR_PREFIX) for i in channel.cylinder_indices):
+            return k
+    return None

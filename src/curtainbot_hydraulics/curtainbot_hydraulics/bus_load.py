@@ -28,9 +28,15 @@ from dataclasses import dataclass
 
 from cantools.database.can import Database, Message
 
-from curtainbot_hydraulics.bus_layout import BusLayout, ChannelSpec
+from curtainbot_hydraulics.bus_layout import BusLayout, ChannelSpec, gripper_channel
 from curtainbot_hydraulics.exceptions import HydraulicsConfigError
-from curtainbot_hydraulics.protocol import COUNTER_MODULO, FEEDBACK_BASE_ID, SETPOINT_BASE_ID
+from curtainbot_hydraulics.protocol import (
+    COUNTER_MODULO,
+    FEEDBACK_BASE_ID,
+    GRIPPER_COMMAND_ID,
+    GRIPPER_FEEDBACK_ID,
+    SETPOINT_BASE_ID,
+)
 
 CLASSIC_TAIL_BITS = 13  # CRC delimiter, ACK slot, ACK delimiter, EOF (7), interframe space (3)
 FD_ARBITRATION_BITS = 17  # SOF, 11-bit ID, RRS, IDE, FDF, res, BRS
@@ -147,11 +153,16 @@ class ChannelLoad:
     typical_load: float
 
 
-def channel_messages(database: Database, channel: ChannelSpec) -> list[Message]:
-    """The frames on this channel: the common ones and its cylinders' set-points and feedback."""
+def channel_messages(database: Database, channel: ChannelSpec, carries_gripper: bool = True) -> list[Message]:
+    """The frames on this channel: the common ones, its cylinders' set-points and feedback, and the
+    gripper's frames if it carries the manipulator's cylinders."""
     cylinders = set(channel.cylinder_indices)
     messages = []
     for message in database.messages:
+        if message.frame_id in (GRIPPER_COMMAND_ID, GRIPPER_FEEDBACK_ID):
+            if carries_gripper:
+                messages.append(message)
+            continue
         for base in (SETPOINT_BASE_ID, FEEDBACK_BASE_ID):
             if base <= message.frame_id < base + 0x80:
                 if message.frame_id - base in cylinders:
@@ -160,6 +171,15 @@ def channel_messages(database: Database, channel: ChannelSpec) -> list[Message]:
         else:
             messages.append(message)
     return messages
+
+
+def database_cylinder_names(database: Database) -> list[str]:
+    """The cylinder names in index order, from the set-point frames' names."""
+    setpoints = sorted(
+        (m for m in database.messages if SETPOINT_BASE_ID <= m.frame_id < SETPOINT_BASE_ID + 0x80),
+        key=lambda m: m.frame_id,
+    )
+    return [m.name.removeprefix("PC_Setpoint_") for m in setpoints]
 
 
 def message_rate(message: Message, setpoint_rate: float, feedback_rate: float, worst_case: bool) -> float:
@@ -190,10 +210,11 @@ def compute_channel_load(
     setpoint_rate: float,
     feedback_rate: float,
     typical_payload: PayloadSource | None = None,
+    carries_gripper: bool = True,
 ) -> ChannelLoad:
     """Worst-case and typical load of one channel. Without `typical_payload`, typical uses zero payloads."""
     worst, typical, frames = 0.0, 0.0, 0.0
-    for message in channel_messages(database, channel):
+    for message in channel_messages(database, channel, carries_gripper):
         length = fd_payload_length(message.length) if channel.fd else message.length
         worst_rate = message_rate(message, setpoint_rate, feedback_rate, worst_case=True)
         frames += worst_rate
@@ -221,10 +242,11 @@ def compute_bus_load(
     feedback_rate: float,
     typical_payload: PayloadSource | None = None,
 ) -> list[ChannelLoad]:
-    """The load of every channel of `layout`."""
+    """The load of every channel of `layout` (the gripper's frames on the manipulator's channel only)."""
+    gripper = gripper_channel(layout, database_cylinder_names(database))
     return [
-        compute_channel_load(database, channel, setpoint_rate, feedback_rate, typical_payload)
-        for channel in layout.channels
+        compute_channel_load(database, channel, setpoint_rate, feedback_rate, typical_payload, k == gripper)
+        for k, channel in enumerate(layout.channels)
     ]
 
 

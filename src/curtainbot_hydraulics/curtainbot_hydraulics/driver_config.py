@@ -36,6 +36,13 @@ class DriverConfig:
     max_activation_error: float = (
         0.02  # [m] HOLD -> ACTIVE only if every set-point is this close to the measured extension
     )
+    max_command_age: float = 0.02  # [s] joint_commands stamped longer ago (on the driver's clock) are rejected
+    max_command_future: float = 0.005  # [s] joint_commands stamped further ahead are rejected
+    clamp_warning_margin: float = 0.005  # [m] of extension: a command clamped by more is a WARN (once per episode)
+    status_rate: float = 50.0  # [Hz] driver_status (plus one at every state change)
+    gripper_period: float = 0.02  # [s] PC_Gripper period (and at once on a change)
+    vacuum_hold_threshold: float = 40000.0  # [Pa] below it, with the suction on and the panel present: VACUUM_LOST
+    vacuum_build_time: float = 1.0  # [s] after suction on with the panel present, before a low vacuum is a fault
     reopen_backoff_initial: float = 0.05  # [s] first bus reopen delay, doubled per failure
     reopen_backoff_max: float = 2.0  # [s]
     max_bus_load: float = 0.70  # worst-case load per channel above which the driver warns
@@ -69,6 +76,13 @@ class DriverConfig:
             "reopen_backoff_max",
             "max_activation_error",
             "max_bus_load",
+            "max_command_age",
+            "max_command_future",
+            "clamp_warning_margin",
+            "status_rate",
+            "gripper_period",
+            "vacuum_hold_threshold",
+            "vacuum_build_time",
         ]
         for name in positive:
             value = getattr(self, name)

@@ -1,10 +1,13 @@
 """The driver's logic without ROS and without python-can: frames in, frames out.
 
-`HydraulicsDriverCore` is fed received frames (`handle_frame`), joint commands
+`HydraulicsDriverCore` is fed received frames (`handle_frame(s)`), joint commands
 (`handle_command`), operator requests (`request_*`), bus errors (`report_bus_error`) and
 a periodic `tick`; every call takes the steady-clock time [s] and returns the frames to
-send. The node only converts messages and moves frames; every safety decision is here,
-so it is tested without DDS and without a bus.
+send. It composes single-purpose parts: the state machine (driver_state_machine), the
+feedback and heartbeat supervision (feedback_monitor), the set-point scheduling
+(setpoint_scheduler), the vacuum gripper (gripper) and the diagnostics
+(driver_diagnostics). The node only converts messages and moves frames; every safety
+decision is here, so it is tested without DDS and without a bus.
 """
 
 from __future__ import annotations
@@ -16,56 +19,50 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from curtainbot_hydraulics.bus_layout import BusLayout, build_layout
+from curtainbot_hydraulics.bus_layout import BusLayout, build_layout, gripper_channel
 from curtainbot_hydraulics.bus_load import ChannelLoad, compute_bus_load
 from curtainbot_hydraulics.codec import BatchCodec, Codec
 from curtainbot_hydraulics.cylinder_mapping import CylinderMapping, CylinderSetpoints, JointFeedback
 from curtainbot_hydraulics.driver_config import DriverConfig
-from curtainbot_hydraulics.driver_state_machine import DriverState, DriverStateMachine, Transition
+from curtainbot_hydraulics.driver_diagnostics import DiagnosticEntry, build_diagnostics
+from curtainbot_hydraulics.driver_state_machine import Cause, DriverState, DriverStateMachine, Transition
+from curtainbot_hydraulics.episodes import ERROR, OK, WARN, Episodes
 from curtainbot_hydraulics.exceptions import (
     ChecksumError,
     CodecError,
     CommandRejectedError,
     HydraulicsConfigError,
     HydraulicsError,
+    StaleCommandError,
     UnknownFrameError,
 )
-from curtainbot_hydraulics.protocol import (
-    COUNTER_MODULO,
-    FEEDBACK_BASE_ID,
-    AxisState,
-    FaultCode,
-    SetpointMode,
-)
+from curtainbot_hydraulics.faults import GRIPPER_SOURCE, Fault, FaultKind
+from curtainbot_hydraulics.feedback_monitor import FeedbackMonitor
+from curtainbot_hydraulics.gripper import GripperDriver, GripperStatus, SuctionResult
+from curtainbot_hydraulics.protocol import COUNTER_MODULO, FEEDBACK_BASE_ID, FaultCode, SetpointMode
+from curtainbot_hydraulics.setpoint_scheduler import OutFrame, SetpointScheduler
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.exceptions import ModelError
 
-OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
-TOKEN_BURST = 2.0  # set-point frames per cylinder that may go out back to back
-_HOLD, _ACTIVE, _FAULT = int(AxisState.HOLD), int(AxisState.ACTIVE), int(AxisState.FAULT)  # for numpy comparisons
+__all__ = ["ERROR", "OK", "WARN", "DiagnosticEntry", "HydraulicsDriverCore", "OutFrame", "StatusSnapshot"]
+
+# Episodes (one WARN when they start, one INFO when they end).
+STALE_COMMANDS = "stale_commands"
+LARGE_CLAMP = "large_clamp"
+ACTIVATION_REFUSED = "activation_refused"
 
 
 @dataclass(frozen=True)
-class OutFrame:
-    channel: int  # index into the layout's channels
-    frame_id: int
-    data: bytes
-    name: str
+class StatusSnapshot:
+    """The driver's safety state as plain data (ros_conversions turns it into DriverStatus)."""
 
-
-@dataclass(frozen=True)
-class DiagnosticEntry:
-    name: str
-    level: int
-    message: str
-    values: dict[str, str]
-
-
-def fault_name(code: int) -> str:
-    try:
-        return FaultCode(code).name
-    except ValueError:
-        return f"0x{code:04x}"
+    state: DriverState
+    active: bool
+    enable_required: bool
+    faults: tuple[Fault, ...]
+    channels: tuple[str, ...]
+    controller_states: tuple[int, ...]
+    gripper: GripperStatus | None
 
 
 class HydraulicsDriverCore:
@@ -88,63 +85,49 @@ class HydraulicsDriverCore:
             codec.database, self.layout, config.setpoint_rate, config.feedback_rate
         )
         self.machine = DriverStateMachine(config.enable_timeout, config.stopping_time)
-        n = len(robot.cylinder_names)
+        n, k = len(robot.cylinder_names), len(self.layout.channels)
         self.n_cylinders = n
-        self.cylinder_channel = np.array([self.layout.channel_of(i) for i in range(n)])
-        self.setpoint_names = [f"PC_Setpoint_{name}" for name in robot.cylinder_names]
-        # The 30 set-point frames are encoded, and the 30 feedback frames decoded, in one numpy pass each.
-        self.setpoint_codec = BatchCodec(codec, self.setpoint_names)
-        self.feedback_codec = BatchCodec(codec, [f"MC_Feedback_{name}" for name in robot.cylinder_names])
-        self.setpoint_counter = np.full(n, -1, dtype=np.int64)  # last counter sent, per cylinder
-        self._setpoint_channels = self.cylinder_channel.tolist()
-        self._setpoint_ids = self.setpoint_codec.frame_ids.tolist()
-        self.feedback_version = 0  # counts feedback updates (joint_feedback is cached on it)
-        self._joint_feedback_cache: tuple[int, JointFeedback | None] | None = None
         self.joint_index = {name: j for j, name in enumerate(robot.joint_names)}
-        self.mode = SetpointMode[config.force_mode]
-        # Feedback, per cylinder.
-        self.extension = np.full(n, np.nan)
-        self.velocity = np.full(n, np.nan)
-        self.pressure_a = np.full(n, np.nan)
-        self.pressure_b = np.full(n, np.nan)
-        self.axis_state = np.full(n, int(AxisState.INIT))
-        self.fault_code = np.zeros(n, dtype=int)
-        self.valve_command = np.full(n, np.nan)
-        self.feedback_time = np.full(n, -math.inf)
-        self.feedback_counter = np.full(n, -1)
-        self.feedback_repeats = np.zeros(n, dtype=int)
-        self.setpoint_extension = np.full(n, np.nan)  # last sent [m]
-        # Controller heartbeat, per channel.
-        k = len(self.layout.channels)
-        self.started_at = np.full(k, now)  # bus (re)opened
-        self.heartbeat_time: list[float | None] = [None] * k
-        self.first_heartbeat_time: list[float | None] = [None] * k
-        self.heartbeat_counter = [-1] * k
-        self.heartbeat_repeats = [0] * k
-        self.controller_state = [int(AxisState.INIT)] * k
-        self.supply_pressure = [math.nan] * k
-        self.bus_down: list[str | None] = [None] * k
-        # Commands.
-        self.latest: CylinderSetpoints | None = None
-        self.pending = False
+        self.stats: Counter[str] = Counter()
+        self.channel_stats: list[Counter[str]] = [Counter() for _ in range(k)]
+        self.events: deque[tuple[int, str]] = deque(maxlen=100)
+        self.episodes = Episodes(self._event)
+        self.monitor = FeedbackMonitor(
+            config,
+            robot.cylinder_names,
+            self.layout,
+            BatchCodec(codec, [f"MC_Feedback_{name}" for name in robot.cylinder_names]),
+            self.channel_stats,
+            self._fault,
+            self._event,
+            now,
+        )
+        setpoint_names = [f"PC_Setpoint_{name}" for name in robot.cylinder_names]
+        self.scheduler = SetpointScheduler(
+            BatchCodec(codec, setpoint_names),
+            setpoint_names,
+            self.monitor.cylinder_channel.tolist(),
+            config.setpoint_rate,
+            SetpointMode[config.force_mode],
+            now,
+        )
+        channel = gripper_channel(self.layout, robot.cylinder_names)
+        self.gripper = GripperDriver(channel, config, self._encode, self._fault, now) if channel is not None else None
+        self._joint_feedback_cache: tuple[int, JointFeedback | None] | None = None
         self.last_command_time = -math.inf
         self.watchdog_tripped_at = -math.inf
-        self.tokens = TOKEN_BURST
-        self.token_time = now
+        self.bus_down: list[str | None] = [None] * k
         # Cyclic output.
         self.tx_counter: dict[tuple[int, int], int] = {}
         self.next_heartbeat = now
         self.next_estop = now
         self.last_device_command: int | None = None
         self.reset_pulse_until = -math.inf
-        self.reset_grace_until = -math.inf
         # Reporting.
-        self.stats: Counter[str] = Counter()
-        self.channel_stats: list[Counter[str]] = [Counter() for _ in range(k)]
         self.last_clamps: tuple[str, ...] = ()
         self.last_saturated: tuple[str, ...] = ()
         self.last_rejection = ""
-        self.events: deque[tuple[int, str]] = deque(maxlen=100)
+        self.largest_clamp = 0.0  # [m] of extension, latest command
         for load in self.bus_loads:
             if load.worst_case_load > config.max_bus_load:
                 self._event(
@@ -152,6 +135,59 @@ class HydraulicsDriverCore:
                     f"channel {load.channel}: worst-case bus load {100 * load.worst_case_load:.1f} % exceeds "
                     f"{100 * config.max_bus_load:.0f} %",
                 )
+
+    # Feedback state (the monitor's) ---------------------------------------------------------
+    @property
+    def extension(self) -> np.ndarray:
+        return self.monitor.extension
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.monitor.velocity
+
+    @property
+    def pressure_a(self) -> np.ndarray:
+        return self.monitor.pressure_a
+
+    @property
+    def pressure_b(self) -> np.ndarray:
+        return self.monitor.pressure_b
+
+    @property
+    def axis_state(self) -> np.ndarray:
+        return self.monitor.axis_state
+
+    @property
+    def fault_code(self) -> np.ndarray:
+        return self.monitor.fault_code
+
+    @property
+    def feedback_time(self) -> np.ndarray:
+        return self.monitor.feedback_time
+
+    @property
+    def feedback_counter(self) -> np.ndarray:
+        return self.monitor.feedback_counter
+
+    @property
+    def feedback_repeats(self) -> np.ndarray:
+        return self.monitor.feedback_repeats
+
+    @property
+    def feedback_version(self) -> int:
+        return self.monitor.version
+
+    @property
+    def heartbeat_time(self) -> list[float | None]:
+        return self.monitor.heartbeat_time
+
+    @property
+    def latest(self) -> CylinderSetpoints | None:
+        return self.scheduler.latest
+
+    @property
+    def setpoint_extension(self) -> np.ndarray:
+        return self.scheduler.extension
 
     # Inputs ------------------------------------------------------------------------------
     def handle_frame(self, channel: int, frame_id: int, data: bytes, now: float) -> None:
@@ -167,23 +203,29 @@ class HydraulicsDriverCore:
             stats["checksum_errors"] += 1
             total = sum(s["checksum_errors"] for s in self.channel_stats)
             if total > self.config.max_checksum_errors:
-                self._fault(f"checksum error on {self.layout.channels[channel].name}: {error}", now)
+                name = self.layout.channels[channel].name
+                self._fault(FaultKind.CHECKSUM, name, f"checksum error on {name}: {error}", now)
             return
         except CodecError:
             stats["malformed"] += 1
             return
         name = frame.name
         if name.startswith("MC_Feedback_"):
-            self._handle_feedback(channel, frame.frame_id - FEEDBACK_BASE_ID, frame.signals, frame.counter, now)
+            self.monitor.handle_feedback(channel, frame.frame_id - FEEDBACK_BASE_ID, frame.signals, frame.counter, now)
         elif name == "MC_Heartbeat":
-            self._handle_heartbeat(channel, frame.signals, frame.counter, now)
+            self.monitor.handle_heartbeat(channel, frame.signals, frame.counter, now)
         elif name == "MC_Emcy":
-            self._handle_emcy(channel, frame.signals, now)
+            if int(frame.signals["fault_code"]) == FaultCode.VACUUM_LOW:
+                self._fault(FaultKind.VACUUM_LOST, GRIPPER_SOURCE, "EMCY VACUUM_LOW from the controller", now)
+            else:
+                self.monitor.handle_emcy(channel, frame.signals, now)
         elif name == "MC_Diag":
-            axis = int(frame.signals["axis"])
-            if 0 <= axis < self.n_cylinders:
-                self.valve_command[axis] = frame.signals["valve_command"]
-                self.fault_code[axis] = int(frame.signals["fault_code"])
+            self.monitor.handle_diag(frame.signals)
+        elif name == "MC_Gripper":
+            if self.gripper is not None and channel == self.gripper.channel:
+                self.gripper.handle_feedback(frame.signals, frame.counter, now)
+            else:
+                stats["malformed"] += 1  # gripper feedback on a channel without the gripper
         else:
             stats["unexpected"] += 1  # a PC frame from another sender
 
@@ -196,7 +238,7 @@ class HydraulicsDriverCore:
         """
         run: list[tuple[int, int, bytes]] = []
         seen: set[int] = set()
-        low, high, size = FEEDBACK_BASE_ID, FEEDBACK_BASE_ID + self.n_cylinders, self.feedback_codec.length
+        low, high, size = FEEDBACK_BASE_ID, FEEDBACK_BASE_ID + self.n_cylinders, self.monitor.feedback_codec.length
         for frame in frames:
             frame_id = frame[1]
             if low <= frame_id < high and len(frame[2]) == size:
@@ -214,118 +256,9 @@ class HydraulicsDriverCore:
             self._handle_feedback_run(run, now)
 
     def _handle_feedback_run(self, run: list[tuple[int, int, bytes]], now: float) -> None:
-        if len(run) == 1:
-            self.handle_frame(run[0][0], run[0][1], run[0][2], now)
-            return
-        channels = np.array([f[0] for f in run])
-        index = np.array([f[1] for f in run]) - FEEDBACK_BASE_ID
-        valid, s, counters = self.feedback_codec.decode(index, [f[2] for f in run])
-        if not valid.all():
+        if len(run) == 1 or not self.monitor.handle_feedback_run(run, now):
             for channel, frame_id, data in run:
                 self.handle_frame(channel, frame_id, data, now)
-            return
-        k = len(self.layout.channels)
-        for c, count in enumerate(np.bincount(channels, minlength=k).tolist()):
-            if count:
-                self.channel_stats[c]["rx"] += count
-        own = self.cylinder_channel[index] == channels
-        if not own.all():
-            for c, count in enumerate(np.bincount(channels[~own], minlength=k).tolist()):
-                if count:
-                    self.channel_stats[c]["malformed"] += count  # feedback of a cylinder not on this channel
-        last = self.feedback_counter[index]
-        stale = own & (last == counters)
-        fresh = own & ~stale
-        faults: list[tuple[int, str]] = []
-        if stale.any():
-            stale_axes = index[stale]
-            self.feedback_repeats[stale_axes] += 1
-            for j in np.flatnonzero(stale & (self.feedback_repeats[index] >= self.config.stale_feedback_frames)):
-                i = int(index[j])
-                faults.append(
-                    (
-                        int(j),
-                        f"stale feedback from {self.robot.cylinder_names[i]}: counter stuck at {int(counters[j])} "
-                        f"for {self.feedback_repeats[i]} frames",
-                    )
-                )
-        if fresh.any():
-            counted = fresh & (last >= 0)
-            if counted.any():
-                lost = (counters[counted] - last[counted] - 1) % COUNTER_MODULO
-                for c, count in enumerate(np.bincount(channels[counted], lost, minlength=k).tolist()):
-                    self.channel_stats[c]["lost_frames"] += int(count)
-            axes = index[fresh]
-            self.feedback_counter[axes] = counters[fresh]
-            self.feedback_repeats[axes] = 0
-            self.feedback_time[axes] = now
-            self.extension[axes] = s["position"][fresh]
-            self.velocity[axes] = s["velocity"][fresh]
-            self.pressure_a[axes] = s["pressure_a"][fresh]
-            self.pressure_b[axes] = s["pressure_b"][fresh]
-            states = s["axis_state"].astype(int)
-            self.axis_state[axes] = states[fresh]
-            self.feedback_version += 1
-            if now > self.reset_grace_until:
-                for j in np.flatnonzero(fresh & (states == _FAULT)):
-                    faults.append((int(j), f"axes in FAULT on {self.layout.channels[int(channels[j])].name}"))
-        for _, reason in sorted(faults, key=lambda item: item[0]):
-            self._fault(reason, now)
-
-    def _handle_feedback(self, channel: int, i: int, s: dict[str, float], counter: int, now: float) -> None:
-        if self.cylinder_channel[i] != channel:
-            self.channel_stats[channel]["malformed"] += 1  # feedback of a cylinder that is not on this channel
-            return
-        last = int(self.feedback_counter[i])
-        if last == counter:
-            self.feedback_repeats[i] += 1
-            if self.feedback_repeats[i] >= self.config.stale_feedback_frames:
-                self._fault(
-                    f"stale feedback from {self.robot.cylinder_names[i]}: counter stuck at {counter} "
-                    f"for {self.feedback_repeats[i]} frames",
-                    now,
-                )
-            return
-        if last >= 0:
-            self.channel_stats[channel]["lost_frames"] += (counter - last - 1) % COUNTER_MODULO
-        self.feedback_counter[i] = counter
-        self.feedback_repeats[i] = 0
-        self.feedback_time[i] = now
-        self.extension[i] = s["position"]
-        self.velocity[i] = s["velocity"]
-        self.pressure_a[i] = s["pressure_a"]
-        self.pressure_b[i] = s["pressure_b"]
-        self.feedback_version += 1
-        state = int(s["axis_state"])
-        self.axis_state[i] = state
-        if state == AxisState.FAULT and now > self.reset_grace_until:
-            # One latched reason per channel (not one per axis); the axes are in cylinder_states.
-            self._fault(f"axes in FAULT on {self.layout.channels[channel].name}", now)
-
-    def _handle_heartbeat(self, channel: int, s: dict[str, float], counter: int, now: float) -> None:
-        if self.heartbeat_counter[channel] == counter:
-            self.heartbeat_repeats[channel] += 1
-            if self.heartbeat_repeats[channel] >= self.config.stale_feedback_frames:
-                self._fault(f"stale controller heartbeat on {self.layout.channels[channel].name}", now)
-            return
-        self.heartbeat_counter[channel] = counter
-        self.heartbeat_repeats[channel] = 0
-        if self.first_heartbeat_time[channel] is None:
-            self.first_heartbeat_time[channel] = now
-            self._event(OK, f"controller heartbeat on {self.layout.channels[channel].name}")
-        self.heartbeat_time[channel] = now
-        self.controller_state[channel] = int(s["mc_state"])
-        self.supply_pressure[channel] = s["supply_pressure"]
-
-    def _handle_emcy(self, channel: int, s: dict[str, float], now: float) -> None:
-        axis, code = int(s["axis"]), int(s["fault_code"])
-        if code == FaultCode.NONE:
-            return
-        where = self.robot.cylinder_names[axis] if 0 <= axis < self.n_cylinders else "controller"
-        if 0 <= axis < self.n_cylinders:
-            self.fault_code[axis] = code
-        if now > self.reset_grace_until or code != FaultCode.ESTOP:
-            self._fault(f"EMCY from {where} on {self.layout.channels[channel].name}: {fault_name(code)}", now)
 
     def handle_command(
         self,
@@ -334,31 +267,68 @@ class HydraulicsDriverCore:
         velocity: Sequence[float],
         effort: Sequence[float],
         now: float,
+        age: float | None = None,
     ) -> list[OutFrame]:
         """Validate and map a joint command; return the set-point frames it releases now.
 
-        Raises CommandRejectedError (wrong size, unknown or duplicate names, non-finite values).
+        `age`: now minus the command's stamp on the driver's clock [s] (None: not checked).
+        Raises CommandRejectedError (stale or future stamp, wrong size, unknown or duplicate
+        names, non-finite values); a rejected command changes nothing.
         """
         try:
+            if age is not None:
+                self._check_age(age)
             q, qd, tau = self._checked_command(names, position, velocity, effort)
         except CommandRejectedError as error:
-            self.stats["rejected_commands"] += 1
-            self.last_rejection = str(error)
+            self._reject(str(error))
             raise
         try:
             setpoints = self.mapping.compute_setpoints(q, qd, tau)
         except (ModelError, HydraulicsError, FloatingPointError) as error:
-            self.stats["rejected_commands"] += 1
-            self.last_rejection = f"mapping failed: {error}"
+            self._reject(f"mapping failed: {error}")
             raise CommandRejectedError(self.last_rejection) from error
-        self.latest = setpoints
-        self.pending = True
+        if self.episodes.is_active(STALE_COMMANDS):
+            self.episodes.end(
+                STALE_COMMANDS, f"joint_commands accepted again ({self.stats['stale_commands']} rejected by stamp)"
+            )
+        self.scheduler.submit(setpoints)
         self.last_command_time = now
+        self._report_clamps(setpoints)
+        return self._release_setpoints(now)
+
+    def _check_age(self, age: float) -> None:
+        if not math.isfinite(age) or age > self.config.max_command_age or age < -self.config.max_command_future:
+            self.stats["stale_commands"] += 1
+            text = (
+                f"joint_commands stamped {age:.4f} s ago (max_command_age {self.config.max_command_age} s, "
+                f"max_command_future {self.config.max_command_future} s)"
+            )
+            self.episodes.begin(STALE_COMMANDS, f"{text}: rejecting stale or future commands")
+            raise StaleCommandError(text)
+
+    def _reject(self, reason: str) -> None:
+        self.stats["rejected_commands"] += 1
+        self.last_rejection = reason
+
+    def _report_clamps(self, setpoints: CylinderSetpoints) -> None:
         self.last_clamps = tuple(c.describe() for c in setpoints.clamps)
         self.last_saturated = setpoints.saturated_joints
         if setpoints.clamps:
             self.stats["clamped_commands"] += 1
-        return self._release_setpoints(now)
+        excess = [abs(c.requested - c.clamped) for c in setpoints.clamps if c.quantity == "extension"]
+        self.largest_clamp = max(excess, default=0.0)
+        if self.largest_clamp > self.config.clamp_warning_margin:
+            self.stats["large_clamps"] += 1
+            worst = max(
+                (c for c in setpoints.clamps if c.quantity == "extension"), key=lambda c: abs(c.requested - c.clamped)
+            )
+            self.episodes.begin(
+                LARGE_CLAMP,
+                f"joint_commands clamped by {self.largest_clamp:.4f} m (clamp_warning_margin "
+                f"{self.config.clamp_warning_margin} m): {worst.describe()}",
+            )
+        else:
+            self.episodes.end(LARGE_CLAMP, "joint_commands within the stroke again")
 
     def _checked_command(
         self, names: Sequence[str], position: Sequence[float], velocity: Sequence[float], effort: Sequence[float]
@@ -395,151 +365,123 @@ class HydraulicsDriverCore:
     # Requests ----------------------------------------------------------------------------
     def request_enable(self, now: float) -> tuple[Transition, list[OutFrame]]:
         result = self.machine.request_enable(now)
-        self._event(OK if result.ok else WARN, f"enable: {result.message}")
+        self._event(OK if result.ok else WARN, f"enable: {result.reason}")
         return result, self._control_frames_if_changed(now)
 
     def request_disable(self, now: float) -> tuple[Transition, list[OutFrame]]:
         result = self.machine.request_disable(now)
-        self._event(OK, f"disable: {result.message}")
+        self._event(OK, f"disable: {result.reason}")
         return result, self._control_frames_if_changed(now)
 
-    def request_estop(self, now: float, reason: str = "e-stop requested") -> tuple[Transition, list[OutFrame]]:
-        """Latch the e-stop; the e-stop frames go out at once, on every channel."""
-        result = self.machine.request_estop(now, reason)
-        self._event(ERROR, f"E-STOP: {reason}")
+    def request_estop(self, now: float, source: str = "service") -> tuple[Transition, list[OutFrame]]:
+        """Latch the e-stop (a fault ESTOP from `source`); the e-stop frames go out at once, on every channel."""
+        result = self.machine.request_estop(Fault(FaultKind.ESTOP, source, f"e-stop requested by {source}", now), now)
+        self._event(ERROR, f"E-STOP from {source}")
         self.next_estop = now + self.config.heartbeat_period
         frames = [self._encode(k, "PC_EStop", {"estop": 1}) for k in range(len(self.layout.channels))]
         return result, frames + self._control_frames_if_changed(now)
 
     def request_reset(self, now: float) -> tuple[Transition, list[OutFrame]]:
         result = self.machine.request_reset(now)
-        self._event(OK, f"reset faults: {result.message}")
-        if self.machine.state == DriverState.DISABLED and "reset (" in result.message:
+        self._event(OK, f"reset faults: {result.reason}")
+        if result.cause == Cause.RESET:
             # Fault reset pulse (rising edge on PC_Control.fault_reset) for three heartbeats;
             # feedback still in flight from before the reset must not re-latch the fault.
             self.reset_pulse_until = now + 3 * self.config.heartbeat_period
-            self.reset_grace_until = self.reset_pulse_until + self.config.feedback_timeout
+            self.monitor.begin_reset(now, self.reset_pulse_until + self.config.feedback_timeout)
+            if self.gripper is not None:
+                self.gripper.repeats = 0
+                self.gripper.restart_boot_timeout(now)
             for stats in self.channel_stats:
                 stats["checksum_errors"] = 0
-            self.feedback_repeats[:] = 0
-            self.heartbeat_repeats = [0] * len(self.layout.channels)
-            for k in range(len(self.layout.channels)):
-                if self.heartbeat_time[k] is None:
-                    self.started_at[k] = now  # a new boot timeout for a controller never heard
             self.last_device_command = None
         return result, self._control_frames_if_changed(now)
+
+    def request_suction(self, on: bool, now: float) -> tuple[SuctionResult, list[OutFrame]]:
+        """Suction on (granted unless DISABLED or without gripper feedback) or off (a release:
+        only in ENABLED); the PC_Gripper frame goes out at once when the command changes."""
+        if self.gripper is None:
+            return SuctionResult(False, "refused: this layout has no gripper channel"), []
+        result = self.gripper.request(on, self.machine.state, now)
+        self._event(OK if result.ok else WARN, f"suction {'on' if on else 'off'}: {result.reason}")
+        return result, self.gripper.frames_due(now)
 
     def report_bus_error(self, channel: int, message: str, now: float) -> None:
         self.channel_stats[channel]["bus_errors"] += 1
         self.bus_down[channel] = message
-        self._fault(f"bus error on {self.layout.channels[channel].name}: {message}", now)
+        name = self.layout.channels[channel].name
+        self._fault(FaultKind.BUS_ERROR, name, f"bus error on {name}: {message}", now)
 
     def report_bus_reopened(self, channel: int, now: float) -> None:
         self.channel_stats[channel]["reopens"] += 1
         self.bus_down[channel] = None
-        self.heartbeat_time[channel] = None
-        self.first_heartbeat_time[channel] = None
-        self.started_at[channel] = now
+        self.monitor.bus_reopened(channel, now)
         self._event(OK, f"bus {self.layout.channels[channel].name} reopened")
 
     # Periodic ----------------------------------------------------------------------------
     def tick(self, now: float) -> list[OutFrame]:
         """Supervise (boot, heartbeat, feedback timeouts, watchdog), advance the state machine,
-        and return the due frames (control/heartbeat, e-stop repeats, pending set-points)."""
-        self._supervise(now)
+        and return the due frames (control/heartbeat, e-stop repeats, gripper, pending set-points)."""
+        self.monitor.supervise(now, self.bus_down)
+        if self.gripper is not None and self.bus_down[self.gripper.channel] is None:
+            self.gripper.supervise(now)
         fresh = now - self.last_command_time <= self.config.effective_command_timeout
-        was_active = self.machine.sends_setpoints
-        message = self.machine.update(now, self._axes_holding(), fresh, self._activation_ok())
-        if message:
-            self._event(WARN if message.startswith("watchdog") else OK, message)
-            if was_active and message.startswith("watchdog"):
+        transition = self.machine.update(now, self.monitor.axes_holding(), fresh, self._activation_ok(fresh))
+        if transition is not None:
+            self._event(WARN if transition.cause in (Cause.WATCHDOG, Cause.FAULT) else OK, transition.reason)
+            if transition.cause == Cause.WATCHDOG:
                 self.stats["watchdog_trips"] += 1
                 self.watchdog_tripped_at = now
+            if transition.cause == Cause.ACTIVATED:
+                self.episodes.end(ACTIVATION_REFUSED, "activation: set-points near the measured extensions")
+        if not self.machine.wants_activation:
+            self.episodes.end(ACTIVATION_REFUSED, f"activation no longer pending ({self.machine.label})")
         frames = self._control_frames_if_changed(now)
         if now >= self.next_heartbeat:
-            frames += self._control_frames(now)
+            frames += self.control_frames(now)
         if self.machine.state == DriverState.ESTOP and now >= self.next_estop:
             self.next_estop = max(self.next_estop + self.config.heartbeat_period, now)
             frames += [self._encode(k, "PC_EStop", {"estop": 1}) for k in range(len(self.layout.channels))]
-        if self.pending:
+        if self.gripper is not None:
+            frames += self.gripper.frames_due(now)
+        if self.scheduler.pending:
             frames += self._release_setpoints(now)
         return frames
 
-    def _supervise(self, now: float) -> None:
-        for k, channel in enumerate(self.layout.channels):
-            if self.bus_down[k] is not None:
-                continue
-            last = self.heartbeat_time[k]
-            if last is None:
-                if now - self.started_at[k] > self.config.boot_timeout:
-                    self._fault(
-                        f"no controller heartbeat on {channel.name} within boot_timeout {self.config.boot_timeout} s",
-                        now,
-                    )
-                continue
-            if now - last > self.config.heartbeat_timeout:
-                self._fault(f"controller heartbeat lost on {channel.name} ({now - last:.3f} s)", now)
-                continue
-            first = self.first_heartbeat_time[k]
-            if first is not None and now - first > self.config.feedback_timeout:
-                on_channel = np.flatnonzero(self.cylinder_channel == k)
-                late = on_channel[now - self.feedback_time[on_channel] > self.config.feedback_timeout]
-                if late.size:
-                    names = [self.robot.cylinder_names[i] for i in late[:4]]
-                    self._fault(f"feedback missing from {', '.join(names)}{' ...' if late.size > 4 else ''}", now)
+    def _activation_ok(self, fresh: bool) -> bool:
+        """HOLD -> ACTIVE only when armed and the latest set-points are near the measured extensions.
 
-    def _axes_holding(self) -> bool:
-        states = self.axis_state
-        return bool(np.all((states == _HOLD) | (states == _ACTIVE)))
-
-    def _activation_ok(self) -> bool:
-        """HOLD -> ACTIVE only when the latest set-points are near the measured extensions."""
-        if self.latest is None or np.any(np.isnan(self.extension)):
+        Evaluated (and a refusal reported, once per episode) only while an activation is pending."""
+        latest = self.scheduler.latest
+        if not (self.machine.wants_activation and fresh) or latest is None or np.any(np.isnan(self.extension)):
             return False
-        error = np.abs(self.latest.extension - self.extension)
+        error = np.abs(latest.extension - self.extension)
         worst = int(np.argmax(error))
         if error[worst] > self.config.max_activation_error:
             self.stats["activation_refused"] += 1
-            if self.stats["activation_refused"] % 50 == 1:
-                self._event(
-                    WARN,
-                    f"activation refused: {self.robot.cylinder_names[worst]} set-point is {error[worst]:.4f} m from "
-                    f"its measured extension (max_activation_error {self.config.max_activation_error} m)",
-                )
+            self.episodes.begin(
+                ACTIVATION_REFUSED,
+                f"activation refused: {self.robot.cylinder_names[worst]} set-point is {error[worst]:.4f} m from "
+                f"its measured extension (max_activation_error {self.config.max_activation_error} m)",
+            )
             return False
         return True
 
     def _release_setpoints(self, now: float) -> list[OutFrame]:
-        if not self.machine.sends_setpoints or self.latest is None:
+        if not self.machine.sends_setpoints:
             return []
-        self.tokens = min(TOKEN_BURST, self.tokens + (now - self.token_time) * self.config.setpoint_rate)
-        self.token_time = now
-        if self.tokens < 1.0:
-            return []
-        self.tokens -= 1.0
-        self.pending = False
-        sp = self.latest
-        counters = (self.setpoint_counter + 1) % COUNTER_MODULO
-        payloads = self.setpoint_codec.encode(
-            {"position": sp.extension, "velocity": sp.velocity, "force": sp.force, "mode": float(self.mode)}, counters
-        )
-        self.setpoint_counter = counters
-        frames = [
-            OutFrame(channel, frame_id, data, name)
-            for channel, frame_id, data, name in zip(
-                self._setpoint_channels, self._setpoint_ids, payloads, self.setpoint_names
-            )
-        ]
-        self.setpoint_extension[:] = sp.extension
-        self.stats["setpoint_cycles"] += 1
+        frames = self.scheduler.release(now)
+        if frames:
+            self.stats["setpoint_cycles"] += 1
         return frames
 
     def _control_frames_if_changed(self, now: float) -> list[OutFrame]:
         if int(self.machine.device_command) != self.last_device_command:
-            return self._control_frames(now)
+            return self.control_frames(now)
         return []
 
-    def _control_frames(self, now: float) -> list[OutFrame]:
+    def control_frames(self, now: float) -> list[OutFrame]:
+        """PC_Control (the device command and the PC heartbeat) on every channel, now."""
         self.next_heartbeat = max(self.next_heartbeat + self.config.heartbeat_period, now)
         command = int(self.machine.device_command)
         self.last_device_command = command
@@ -559,12 +501,12 @@ class HydraulicsDriverCore:
 
     # Outputs -----------------------------------------------------------------------------
     def has_complete_feedback(self) -> bool:
-        return not bool(np.any(np.isnan(self.extension)))
+        return self.monitor.has_complete_feedback()
 
     def joint_feedback(self) -> JointFeedback | None:
         """Joint state from the latest feedback, or None until every cylinder has reported."""
         cache = self._joint_feedback_cache
-        if cache is not None and cache[0] == self.feedback_version:
+        if cache is not None and cache[0] == self.monitor.version:
             return cache[1]
         result = None
         if self.has_complete_feedback():
@@ -576,97 +518,31 @@ class HydraulicsDriverCore:
                 self.stats["feedback_mapping_errors"] += 1
                 self.last_rejection = f"feedback mapping failed: {error}"
                 return None  # not cached: counted once per call, as before
-        self._joint_feedback_cache = (self.feedback_version, result)
+        self._joint_feedback_cache = (self.monitor.version, result)
         return result
 
-    def diagnostics(self, now: float) -> list[DiagnosticEntry]:
+    def status(self, now: float) -> StatusSnapshot:
         m = self.machine
-        level = ERROR if m.state in (DriverState.FAULT, DriverState.ESTOP) else OK
-        command_age = now - self.last_command_time
-        if m.state == DriverState.ENABLED and m.holding and self.stats["watchdog_trips"]:
-            level = max(level, WARN)
-        state_message = m.label + (f": {'; '.join(m.faults)}" if m.faults else "")
-        entries = [
-            DiagnosticEntry(
-                "hydraulics_driver: state",
-                level,
-                state_message,
-                {
-                    "state": m.label,
-                    "device_command": m.device_command.name,
-                    "faults": "; ".join(m.faults),
-                    "command_age_s": f"{command_age:.4f}" if math.isfinite(command_age) else "never",
-                    "command_timeout_s": f"{self.config.effective_command_timeout:.4f}",
-                    "watchdog_trips": str(self.stats["watchdog_trips"]),
-                    "rejected_commands": str(self.stats["rejected_commands"]),
-                    "last_rejection": self.last_rejection,
-                    "setpoint_cycles": str(self.stats["setpoint_cycles"]),
-                },
-            )
-        ]
-        clamp_text = "; ".join(self.last_clamps[:6]) + (" ..." if len(self.last_clamps) > 6 else "")
-        saturated = ", ".join(self.last_saturated)
-        entries.append(
-            DiagnosticEntry(
-                "hydraulics_driver: limits",
-                WARN if (self.last_clamps or self.last_saturated) else OK,
-                (f"clamped: {clamp_text}" if clamp_text else "no clamp")
-                + (f"; torque saturated: {saturated}" if saturated else ""),
-                {
-                    "clamps": str(len(self.last_clamps)),
-                    "clamped": clamp_text,
-                    "saturated_modules": saturated,
-                    "clamped_commands": str(self.stats["clamped_commands"]),
-                },
-            )
+        return StatusSnapshot(
+            m.state,
+            m.active,
+            m.enable_required,
+            tuple(m.faults),
+            tuple(c.name for c in self.layout.channels),
+            tuple(self.monitor.controller_state),
+            self.gripper.status(now) if self.gripper is not None else None,
         )
-        for k, channel in enumerate(self.layout.channels):
-            s = self.channel_stats[k]
-            load = self.bus_loads[k]
-            last = self.heartbeat_time[k]
-            down = self.bus_down[k]
-            channel_level = ERROR if down else (WARN if load.worst_case_load > self.config.max_bus_load else OK)
-            entries.append(
-                DiagnosticEntry(
-                    f"hydraulics_driver: can {channel.name}",
-                    channel_level,
-                    f"bus down: {down}" if down else "ok",
-                    {
-                        "channel": self.config.channels[k],
-                        "bitrate": str(channel.bitrate),
-                        "fd": str(channel.fd),
-                        "worst_case_load": f"{load.worst_case_load:.3f}",
-                        "heartbeat_age_s": f"{now - last:.4f}" if last is not None else "never",
-                        "controller_state": AxisState(self.controller_state[k]).name
-                        if self.controller_state[k] in AxisState._value2member_map_
-                        else str(self.controller_state[k]),
-                        "supply_pressure_pa": f"{self.supply_pressure[k]:.0f}",
-                        **{
-                            key: str(s[key])
-                            for key in (
-                                "rx",
-                                "tx",
-                                "unknown_ids",
-                                "malformed",
-                                "checksum_errors",
-                                "lost_frames",
-                                "unexpected",
-                                "bus_errors",
-                                "send_errors",
-                                "reopens",
-                            )
-                        },
-                    },
-                )
-            )
-        return entries
+
+    def diagnostics(self, now: float) -> list[DiagnosticEntry]:
+        return build_diagnostics(self, now)
 
     def count_sent(self, channel: int, frames: int = 1) -> None:
         self.channel_stats[channel]["tx"] += frames
 
-    def _fault(self, reason: str, now: float) -> None:
-        if self.machine.raise_fault(reason, now):
-            self._event(ERROR, f"FAULT: {reason}")
+    def _fault(self, kind: FaultKind, source: str, detail: str, now: float) -> None:
+        fault = Fault(kind, source, detail, now)
+        if self.machine.raise_fault(fault, now):
+            self._event(ERROR, f"FAULT {fault.describe()}")
 
     def _event(self, level: int, text: str) -> None:
         self.events.append((level, text))

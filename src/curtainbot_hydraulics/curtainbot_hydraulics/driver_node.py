@@ -1,7 +1,9 @@
 """The `hydraulics_driver` node: a thin ROS shell around HydraulicsDriverCore and the CAN bus.
 
-Subscribes `joint_commands`; publishes `joint_states`, `cylinder_states`, `diagnostics`;
-services `enable` (std_srvs/SetBool), `estop` and `reset_faults` (std_srvs/Trigger).
+Subscribes `joint_commands` (depth 1: the newest only; stale or future stamps rejected);
+publishes `joint_states`, `cylinder_states`, `diagnostics` and `driver_status`
+(curtainbot_msgs/DriverStatus, reliable, depth 1, at status_rate and on every change);
+services `enable` and `suction` (std_srvs/SetBool), `estop` and `reset_faults` (std_srvs/Trigger).
 Frames are received by python-can notifier threads into a queue that the executor drains;
 nothing here blocks, and no callback lets an exception out.
 """
@@ -18,6 +20,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
@@ -26,10 +29,15 @@ from curtainbot_hydraulics.can_database import default_database_path
 from curtainbot_hydraulics.codec import Codec
 from curtainbot_hydraulics.driver_config import DriverConfig, merge_driver_config, parameter_names
 from curtainbot_hydraulics.driver_core import ERROR, WARN, HydraulicsDriverCore, OutFrame
-from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, HydraulicsError
-from curtainbot_hydraulics.ros_conversions import CylinderStatesMessage, to_diagnostic_array, to_joint_state
+from curtainbot_hydraulics.exceptions import BusError, CommandRejectedError, HydraulicsError, StaleCommandError
+from curtainbot_hydraulics.ros_conversions import (
+    CylinderStatesMessage,
+    to_diagnostic_array,
+    to_driver_status,
+    to_joint_state,
+)
 from curtainbot_model.config import default_config_path, load_robot_config
-from curtainbot_msgs.msg import CylinderStates, JointCommand
+from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
 
 
 class HydraulicsDriverNode(Node):
@@ -42,9 +50,12 @@ class HydraulicsDriverNode(Node):
         bus_factory: Callable[..., can.BusABC] = can.Bus,
         steady_clock: Callable[[], float] = time.monotonic,
         polled_buses: bool = False,
+        command_clock: Callable[[], float] | None = None,
     ) -> None:
         """polled_buses: no receive threads; whoever sends the frames in this process calls
-        `take_feedback` (the simulated machine, which shares the process and the virtual bus)."""
+        `take_feedback` (the simulated machine, which shares the process and the virtual bus).
+        command_clock: the clock [s] that joint_commands' stamps are judged on; default the
+        node's ROS clock (the simulation's time with use_sim_time)."""
         super().__init__(node_name, context=context)
         defaults = DriverConfig().as_parameters()
         overrides = parameter_overrides or {}
@@ -54,6 +65,7 @@ class HydraulicsDriverNode(Node):
         self.config = merge_driver_config(values)  # raises HydraulicsConfigError naming the parameter
         self.add_on_set_parameters_callback(self._parameters_callback)
         self.steady_clock = steady_clock
+        self.command_clock = command_clock or (lambda: self.get_clock().now().nanoseconds * 1e-9)
         robot = load_robot_config(self.config.robot_config or default_config_path())
         codec = Codec.from_file(self.config.dbc_file or default_database_path())
         now = steady_clock()
@@ -79,8 +91,12 @@ class HydraulicsDriverNode(Node):
         self.cylinder_state_pub = self.create_publisher(CylinderStates, "cylinder_states", 10)
         self.cylinder_states = CylinderStatesMessage(self.core)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 10)
+        self.status_pub = self.create_publisher(
+            DriverStatus, "driver_status", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+        )
+        self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 1)
         self.create_service(SetBool, "enable", self.enable_callback)
+        self.create_service(SetBool, "suction", self.suction_callback)
         self.create_service(Trigger, "estop", self.estop_callback)
         self.create_service(Trigger, "reset_faults", self.reset_faults_callback)
         self.create_timer(1.0 / self.config.setpoint_rate, self.control_timer_callback)
@@ -96,6 +112,9 @@ class HydraulicsDriverNode(Node):
             self.create_timer(self._publish_period, self.publish_timer_callback)
         if not self._diagnostics_on_control:
             self.create_timer(self._diagnostics_period, self.diagnostics_timer_callback)
+        self._status_period = 1.0 / self.config.status_rate
+        self._next_status = now
+        self._status_changes = -1
         self._log_events()
         self.get_logger().info(
             f"hydraulics_driver on {self.config.interface} {list(self.config.channels)} ({self.config.layout}), "
@@ -107,14 +126,18 @@ class HydraulicsDriverNode(Node):
     def joint_commands_callback(self, msg: JointCommand) -> None:
         received = self.steady_clock()
         try:
-            frames = self.core.handle_command(msg.name, msg.position, msg.velocity, msg.effort, received)
+            age = self.command_clock() - (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+            frames = self.core.handle_command(msg.name, msg.position, msg.velocity, msg.effort, received, age)
             if frames:
                 self._send(frames)
                 self.latencies.append(self.steady_clock() - received)
+        except StaleCommandError:
+            pass  # one WARN per episode, from the core's events
         except CommandRejectedError as error:
             self.get_logger().warning(f"joint_commands rejected: {error}", throttle_duration_sec=1.0)
         except Exception as error:
             self._report_unexpected("joint_commands", error)
+        self._log_events()
 
     def take_feedback(self) -> None:
         """Take in the frames that arrived and publish the joint and cylinder states when the
@@ -147,6 +170,9 @@ class HydraulicsDriverNode(Node):
                 self._next_diagnostics = _next_time(self._next_diagnostics, self._diagnostics_period, now)
             if diagnostics_due or self.core.machine.changes != self._published_changes:
                 self.diagnostics_timer_callback()
+            if now >= self._next_status or self.core.machine.changes != self._status_changes:
+                self._next_status = _next_time(self._next_status, self._status_period, now)
+                self.publish_status(now)
             if self._publish_on_control and now >= self._next_publish:
                 self._next_publish = _next_time(self._next_publish, self._publish_period, now)
                 self.publish_timer_callback()
@@ -173,27 +199,38 @@ class HydraulicsDriverNode(Node):
         except Exception as error:
             self._report_unexpected("diagnostics timer", error)
 
+    def publish_status(self, now: float) -> None:
+        self._status_changes = self.core.machine.changes
+        self.status_pub.publish(to_driver_status(self.core.status(now), self.get_clock().now().to_msg()))
+
     def enable_callback(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         now = self.steady_clock()
         result, frames = self.core.request_enable(now) if request.data else self.core.request_disable(now)
         self._send(frames)
         self._log_events()
-        response.success, response.message = result.ok, result.message
+        response.success, response.message = result.ok, result.reason
+        return response
+
+    def suction_callback(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        result, frames = self.core.request_suction(bool(request.data), self.steady_clock())
+        self._send(frames)
+        self._log_events()
+        response.success, response.message = result.ok, result.reason
         return response
 
     def estop_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.estop_received_at = time.time()  # [s] wall clock, comparable with python-can's timestamps
-        result, frames = self.core.request_estop(self.steady_clock(), "e-stop service")
+        result, frames = self.core.request_estop(self.steady_clock(), "service")
         self._send(frames)  # within the call: well inside one set-point period
         self._log_events()
-        response.success, response.message = result.ok, result.message
+        response.success, response.message = result.ok, result.reason
         return response
 
     def reset_faults_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         result, frames = self.core.request_reset(self.steady_clock())
         self._send(frames)
         self._log_events()
-        response.success, response.message = result.ok, result.message
+        response.success, response.message = result.ok, result.reason
         return response
 
     def _parameters_callback(self, parameters) -> SetParametersResult:
@@ -235,7 +272,7 @@ class HydraulicsDriverNode(Node):
         with contextlib.suppress(HydraulicsError):
             now = self.steady_clock()
             _, frames = self.core.request_disable(now)
-            self._send(frames or self.core._control_frames(now))
+            self._send(frames or self.core.control_frames(now))
         self.buses.close()
 
     def destroy_node(self) -> None:

@@ -55,6 +55,10 @@ class CommandRejectedError(HydraulicsError):
     """A joint command was rejected (wrong size, unknown names, non-finite values)."""
 
 
+class StaleCommandError(CommandRejectedError):
+    """A joint command whose stamp is too old or too far ahead on the driver's clock."""
+
+
 class AllocationError(HydraulicsError):
     """A module's torque cannot be distributed (no cylinder has a moment arm)."""
 

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
 
 from curtainbot_hydraulics.cylinder_mapping import JointFeedback
-from curtainbot_hydraulics.driver_core import DiagnosticEntry, HydraulicsDriverCore
-from curtainbot_msgs.msg import CylinderState, CylinderStates
+from curtainbot_hydraulics.driver_core import DiagnosticEntry, HydraulicsDriverCore, StatusSnapshot
+from curtainbot_hydraulics.faults import Fault
+from curtainbot_hydraulics.gripper import GripperStatus
+from curtainbot_msgs.msg import CylinderState, CylinderStates, DriverStatus, GripperState
+from curtainbot_msgs.msg import Fault as FaultMsg
 
 
 def to_joint_state(names: Sequence[str], feedback: JointFeedback, stamp) -> JointState:
@@ -82,4 +87,41 @@ def to_diagnostic_array(entries: Sequence[DiagnosticEntry], hardware_id: str, st
         status.hardware_id = hardware_id
         status.values = [KeyValue(key=k, value=v) for k, v in entry.values.items()]
         msg.status.append(status)
+    return msg
+
+
+def _time(seconds: float) -> Time:
+    """A builtin_interfaces/Time of `seconds` (the driver's steady clock; >= 0)."""
+    nanoseconds = max(0, round(seconds * 1e9)) if math.isfinite(seconds) else 0
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def to_fault(fault: Fault) -> FaultMsg:
+    return FaultMsg(kind=int(fault.kind), source=fault.source, detail=fault.detail, stamp=_time(fault.time))
+
+
+def to_gripper_state(status: GripperStatus | None) -> GripperState:
+    if status is None:
+        return GripperState(feedback_age=math.inf)
+    return GripperState(
+        suction_commanded=status.suction_commanded,
+        suction_on=status.suction_on,
+        vacuum=float(status.vacuum),
+        hold_threshold=float(status.hold_threshold),
+        panel_present=status.panel_present,
+        holding=status.holding,
+        feedback_age=float(status.feedback_age),
+    )
+
+
+def to_driver_status(status: StatusSnapshot, stamp) -> DriverStatus:
+    msg = DriverStatus()
+    msg.header.stamp = stamp
+    msg.state = int(status.state)
+    msg.active = status.active
+    msg.enable_required = status.enable_required
+    msg.faults = [to_fault(f) for f in status.faults]
+    msg.channels = list(status.channels)
+    msg.controller_states = [int(s) for s in status.controller_states]
+    msg.gripper = to_gripper_state(status.gripper)
     return msg

@@ -11,6 +11,7 @@ from curtainbot_hydraulics.bus_load import (
     classic_frame_bits,
     classic_worst_case_bits,
     compute_bus_load,
+    compute_channel_load,
     count_stuff_bits,
     crc15_can,
     fd_frame_bits,
@@ -117,3 +118,26 @@ def test_layouts_assign_every_cylinder_once(robot: RobotConfig) -> None:
         assert indices == list(range(30))
     with pytest.raises(HydraulicsConfigError, match="valid layouts"):
         build_layout("star", robot.cylinder_names)
+
+
+def test_gripper_frames_count_on_the_manipulators_channel_only(codec: Codec, robot: RobotConfig) -> None:
+    from curtainbot_hydraulics.bus_load import channel_messages
+    from curtainbot_hydraulics.protocol import GRIPPER_COMMAND_ID, GRIPPER_FEEDBACK_ID
+
+    gripper_ids = {GRIPPER_COMMAND_ID, GRIPPER_FEEDBACK_ID}
+    for name, expected in (("legs_left_right_arm", "arm"), ("legs_arm", "arm"), ("single", "all")):
+        layout = build_layout(name, robot.cylinder_names)
+        loads = compute_bus_load(codec.database, layout, 200.0, 200.0)
+        for channel, load in zip(layout.channels, loads):
+            carries = channel.name == expected
+            ids = {m.frame_id for m in channel_messages(codec.database, channel, carries)}
+            assert (gripper_ids <= ids) == carries and (not gripper_ids & ids) == (not carries)
+            assert load == compute_channel_load(codec.database, channel, 200.0, 200.0, carries_gripper=carries)
+    # PC_Gripper every 20 ms and MC_Gripper every 10 ms: 150 frames/s more on the arm channel only.
+    layout = build_layout("legs_left_right_arm", robot.cylinder_names)
+    arm = layout.channels[2]
+    with_gripper = compute_channel_load(codec.database, arm, 200.0, 200.0, carries_gripper=True)
+    without_gripper = compute_channel_load(codec.database, arm, 200.0, 200.0, carries_gripper=False)
+    assert with_gripper.frames_per_second - without_gripper.frames_per_second == pytest.approx(150.0)
+    legs = compute_bus_load(codec.database, layout, 200.0, 200.0)[0]
+    assert legs == compute_channel_load(codec.database, layout.channels[0], 200.0, 200.0, carries_gripper=False)

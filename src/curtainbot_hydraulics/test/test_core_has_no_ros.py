@@ -13,13 +13,25 @@ from pathlib import Path
 
 import curtainbot_hydraulics
 
-DATABASE_CORES = ("codec", "can_database", "bus_load", "driver_core", "simulated_controller")
+DATABASE_CORES = (
+    "codec",
+    "can_database",
+    "bus_load",
+    "driver_core",
+    "simulated_controller",
+    "feedback_monitor",
+    "setpoint_scheduler",
+    "gripper",
+    "driver_diagnostics",
+)
 PLAIN_CORES = (
     "bus_layout",
     "cylinder_mapping",
     "torque_allocation",
     "driver_config",
     "driver_state_machine",
+    "faults",
+    "episodes",
     "servo_valve_model",
     "protocol",
     "exceptions",

@@ -7,6 +7,7 @@ import pytest
 
 from curtainbot_hydraulics.driver_state_machine import DriverState
 from curtainbot_hydraulics.exceptions import CommandRejectedError
+from curtainbot_hydraulics.faults import FaultKind
 from curtainbot_hydraulics.protocol import AxisState, DeviceCommand, FaultCode
 
 
@@ -80,7 +81,13 @@ def test_watchdog_holds_within_the_timeout(closed_loop) -> None:
     assert loop.run(0.2, lambda: all(s == AxisState.HOLD for s in loop.sim.axis_states()))
     loop.run(0.1)
     assert not _frames(loop, "PC_Setpoint", since=loop.t - 0.09), "no set-points while holding"
-    loop.command = command  # fresh commands near the measured position resume motion
+    loop.command = command  # fresh commands alone never resume motion (CiA 408: an operator enable)
+    loop.run(0.3)
+    assert _state(loop) == "ENABLED/HOLD" and loop.core.machine.enable_required
+    assert not _frames(loop, "PC_Setpoint", since=loop.t - 0.29)
+    result, frames = loop.core.request_enable(loop.t)
+    assert result.ok and not loop.core.machine.enable_required
+    loop.deliver(frames)
     assert loop.run(0.2, lambda: _state(loop) == "ENABLED/ACTIVE")
 
 
@@ -92,7 +99,9 @@ def test_activation_is_refused_far_from_the_measured_position(closed_loop, robot
     loop.deliver(loop.core.request_enable(loop.t)[1])
     loop.run(0.5)
     assert _state(loop) == "ENABLED/HOLD" and not _frames(loop, "PC_Setpoint")
-    assert any("activation refused" in text for _, text in loop.core.events)
+    refusals = [text for _, text in loop.core.events if text.startswith("activation refused")]
+    assert len(refusals) == 1, "one WARN per episode"
+    assert loop.core.stats["activation_refused"] > 50
 
 
 def test_estop_frame_goes_out_at_once_and_latches(closed_loop) -> None:
@@ -127,12 +136,12 @@ def _reset_and_reenable(loop) -> None:
 @pytest.mark.parametrize(
     ("inject", "expected"),
     [
-        (lambda sim: setattr(sim.faults, "heartbeat_loss", True), "controller heartbeat lost on"),
-        (lambda sim: setattr(sim.faults, "freeze_feedback_counter", True), "stale feedback from"),
-        (lambda sim: setattr(sim.faults, "corrupt_checksum", True), "checksum error on"),
-        (lambda sim: setattr(sim.faults, "bus_off", True), "controller heartbeat lost on"),
-        (lambda sim: sim.inject_axis_fault(7, FaultCode.POSITION_SENSOR), "EMCY from leg3_femur_cyl"),
-        (lambda sim: setattr(sim.faults, "delay", 0.15), "controller heartbeat lost on"),
+        (lambda sim: setattr(sim.faults, "heartbeat_loss", True), (FaultKind.HEARTBEAT_LOST, None)),
+        (lambda sim: setattr(sim.faults, "freeze_feedback_counter", True), (FaultKind.FEEDBACK_STALE, None)),
+        (lambda sim: setattr(sim.faults, "corrupt_checksum", True), (FaultKind.CHECKSUM, None)),
+        (lambda sim: setattr(sim.faults, "bus_off", True), (FaultKind.HEARTBEAT_LOST, None)),
+        (lambda sim: sim.inject_axis_fault(7, FaultCode.POSITION_SENSOR), (FaultKind.EMCY, "leg3_femur_cyl")),
+        (lambda sim: setattr(sim.faults, "delay", 0.15), (FaultKind.HEARTBEAT_LOST, None)),
     ],
     ids=["heartbeat_loss", "stale_counter", "checksum", "bus_off", "axis_fault", "delay"],
 )
@@ -141,9 +150,11 @@ def test_every_fault_latches_until_reset(closed_loop, inject, expected) -> None:
     loop.enable()
     inject(loop.sim)
     assert loop.run(0.5, lambda: loop.core.machine.state == DriverState.FAULT), _state(loop)
-    assert any(expected in f for f in loop.core.machine.faults), loop.core.machine.faults
+    kind, source = expected
+    faults = loop.core.machine.faults
+    assert any(f.kind == kind and source in (None, f.source) for f in faults), faults
     entry = loop.core.diagnostics(loop.t)[0]
-    assert entry.level == 2 and expected in entry.message
+    assert entry.level == 2 and kind.name in entry.message
     since = loop.t
     loop.run(0.1)
     assert not _frames(loop, "PC_Setpoint", since=since)
@@ -160,7 +171,9 @@ def test_boot_timeout_without_a_controller(closed_loop) -> None:
     loop.sim.faults.bus_off = True
     loop.run(0.5)
     assert loop.core.machine.state == DriverState.FAULT
-    assert "no controller heartbeat" in loop.core.machine.faults[0]
+    assert [(f.kind, f.source) for f in loop.core.machine.faults] == [
+        (FaultKind.BOOT_TIMEOUT, name) for name in ("legs_left", "legs_right", "arm")
+    ]
 
 
 def test_dropped_frames_are_counted_not_fatal(closed_loop) -> None:

@@ -1,0 +1,280 @@
+"""Issue 13, driver side, without ROS: typed faults (one per kind and source), the explicit resume,
+command stamps and clamp warnings, and the vacuum gripper. The core looped with the simulated
+controller on a fake clock."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from curtainbot_hydraulics.driver_state_machine import Cause, DriverState, DriverStateMachine
+from curtainbot_hydraulics.episodes import ERROR, WARN
+from curtainbot_hydraulics.exceptions import StaleCommandError
+from curtainbot_hydraulics.faults import Fault, FaultKind
+from curtainbot_hydraulics.protocol import SuctionCommand
+
+CHANNELS = ("legs_left", "legs_right", "arm")
+
+
+def _fault_msg_constants() -> dict[str, int]:
+    """KIND_* of curtainbot_msgs/msg/Fault.msg, read from the interface file."""
+    from ament_index_python.packages import get_package_share_directory
+
+    text = (Path(get_package_share_directory("curtainbot_msgs")) / "msg" / "Fault.msg").read_text()
+    constants = {}
+    for line in text.splitlines():
+        line = line.split("#")[0].strip()
+        if line.startswith("uint8 KIND_"):
+            name, value = line.removeprefix("uint8 KIND_").split("=")
+            constants[name.strip()] = int(value)
+    return constants
+
+
+def test_fault_kinds_are_the_messages_constants() -> None:
+    assert {k.name: int(k) for k in FaultKind} == _fault_msg_constants()
+
+
+def test_one_fault_per_kind_and_source_whatever_the_detail_or_time() -> None:
+    m = DriverStateMachine(1.0, 0.1)
+    assert m.raise_fault(Fault(FaultKind.HEARTBEAT_LOST, "arm", "0.101 s", 1.0), 1.0)
+    assert not m.raise_fault(Fault(FaultKind.HEARTBEAT_LOST, "arm", "0.106 s", 1.005), 1.005)
+    assert m.raise_fault(Fault(FaultKind.HEARTBEAT_LOST, "legs_left", "0.106 s", 1.005), 1.005)
+    assert m.raise_fault(Fault(FaultKind.BOOT_TIMEOUT, "arm", "", 1.01), 1.01)
+    assert [f.key for f in m.faults] == [
+        (FaultKind.HEARTBEAT_LOST, "arm"),
+        (FaultKind.HEARTBEAT_LOST, "legs_left"),
+        (FaultKind.BOOT_TIMEOUT, "arm"),
+    ]
+    assert m.faults[0].detail == "0.101 s", "the first detail stays"
+
+
+def test_transitions_carry_from_and_to_states() -> None:
+    m = DriverStateMachine(1.0, 0.1)
+    t = m.request_enable(0.0)
+    assert (t.ok, t.from_state, t.to_state, t.cause) == (True, DriverState.DISABLED, DriverState.ENABLING, Cause.ENABLE)
+    t = m.update(0.1, axes_holding=True, commands_fresh=False, activation_ok=False)
+    assert (t.from_state, t.to_state, t.cause) == (DriverState.ENABLING, DriverState.ENABLED, Cause.HOLDING)
+    t = m.update(0.2, axes_holding=True, commands_fresh=True, activation_ok=True)
+    assert (t.from_active, t.to_active, t.cause) == (False, True, Cause.ACTIVATED)
+    t = m.update(0.3, axes_holding=True, commands_fresh=False, activation_ok=True)
+    assert (t.from_state, t.to_state, t.from_active, t.to_active, t.cause) == (
+        DriverState.ENABLED,
+        DriverState.ENABLED,
+        True,
+        False,
+        Cause.WATCHDOG,
+    )
+    assert m.enable_required
+    # Fresh commands near the measured position: still holding, however long.
+    for k in range(100):
+        assert m.update(0.4 + 0.005 * k, axes_holding=True, commands_fresh=True, activation_ok=True) is None
+    assert m.label == "ENABLED/HOLD"
+    t = m.request_enable(1.0)
+    assert t.ok and t.cause == Cause.RESUME_ARMED and not m.enable_required
+    assert m.update(1.0, axes_holding=True, commands_fresh=True, activation_ok=True).cause == Cause.ACTIVATED
+    t = m.request_estop(Fault(FaultKind.ESTOP, "console"), 1.1)
+    assert (t.from_state, t.to_state, t.from_active) == (DriverState.ENABLED, DriverState.ESTOP, True)
+    assert m.enable_required and not m.request_enable(1.2).ok
+    t = m.request_reset(1.3)
+    assert (t.from_state, t.to_state, t.cause) == (DriverState.ESTOP, DriverState.DISABLED, Cause.RESET)
+    assert m.enable_required and not m.faults
+
+
+def test_heartbeat_loss_latches_one_fault_and_one_line_per_channel(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    loop.core.events.clear()
+    loop.sim.faults.heartbeat_loss = True  # the controllers' heartbeats stop on every channel
+    loop.run(1.5)
+    assert loop.core.machine.state == DriverState.FAULT
+    assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.HEARTBEAT_LOST, c) for c in CHANNELS]
+    errors = [text for level, text in loop.core.events if level == ERROR]
+    assert len(errors) == 3 and all("HEARTBEAT_LOST" in text for text in errors), errors
+    assert len(loop.core.diagnostics(loop.t)[0].values["faults"]) < 600
+
+
+def test_estop_fault_names_its_requester(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    loop.deliver(loop.core.request_estop(loop.t, "console")[1])
+    loop.deliver(loop.core.request_estop(loop.t, "console")[1])
+    assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.ESTOP, "console")]
+
+
+def test_first_enable_activates_and_a_watchdog_hold_needs_an_enable(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()  # operator enables at start, commands stream: ACTIVE as before
+    assert not loop.core.machine.enable_required
+    command = loop.command
+    loop.command = None
+    assert loop.run(0.1, lambda: loop.core.machine.label == "ENABLED/HOLD")
+    loop.command = command
+    loop.run(1.0)
+    assert loop.core.machine.label == "ENABLED/HOLD" and loop.core.machine.enable_required
+    refusals = [t for _, t in loop.core.events if "activation refused" in t]
+    assert not refusals, "nothing is refused: activation is simply not armed"
+    loop.deliver(loop.core.request_enable(loop.t)[1])
+    assert loop.run(0.1, lambda: loop.core.machine.label == "ENABLED/ACTIVE")
+
+
+def test_activation_refused_is_never_reported_while_active(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    loop.run(0.5)
+    assert loop.core.machine.active and loop.core.stats["activation_refused"] == 0
+    assert not [t for _, t in loop.core.events if "activation refused" in t]
+
+
+def test_stale_and_future_commands_are_rejected_once_per_episode(closed_loop, robot) -> None:
+    loop = closed_loop()
+    loop.enable()
+    core = loop.core
+    names, q = list(robot.joint_names), core.joint_feedback().position
+    before = core.latest
+    core.events.clear()
+    for age in (0.021, 0.5, 1000.0, -0.0051, -1000.0, float("nan")):
+        with pytest.raises(StaleCommandError):
+            core.handle_command(names, q, [], [], loop.t, age)
+    assert core.latest is before and core.stats["stale_commands"] == 6 and core.stats["rejected_commands"] == 6
+    core.handle_command(names, q, [], [], loop.t, 0.0199)
+    core.handle_command(names, q, [], [], loop.t, -0.0049)
+    lines = [(level, text) for level, text in core.events if "joint_commands" in text]
+    assert [level for level, _ in lines] == [WARN, 0], lines
+    assert core.diagnostics(loop.t)[0].values["stale_commands"] == "6"
+
+
+def test_a_large_clamp_warns_once_per_episode(closed_loop, robot) -> None:
+    loop = closed_loop()
+    loop.enable()
+    core = loop.core
+    names, q = list(robot.joint_names), core.joint_feedback().position
+    core.events.clear()
+    arm_2 = robot.joint_names.index("arm_2")
+    far = q.copy()
+    far[arm_2] = robot.joints[arm_2].upper + 0.1  # 16 mm beyond the stroke less cushion
+    for _ in range(5):
+        core.handle_command(names, far, [], [], loop.t)
+    assert core.largest_clamp > core.config.clamp_warning_margin
+    limits = core.diagnostics(loop.t)[1]
+    assert limits.level == WARN and float(limits.values["largest_extension_clamp_m"]) > 0.005
+    core.handle_command(names, q, [], [], loop.t)
+    lines = [(level, text) for level, text in core.events if "clamp" in text or "stroke" in text]
+    assert [level for level, _ in lines] == [WARN, 0], lines
+    assert core.stats["large_clamps"] == 5
+
+
+# The vacuum gripper ------------------------------------------------------------------------
+
+
+def _gripper_frames(loop, since: float = 0.0):
+    return [(t, f) for t, f in loop.sent if f.name == "PC_Gripper" and t >= since]
+
+
+def _suction(loop, frame) -> int:
+    return int(loop.core.codec.decode(frame.frame_id, frame.data).signals["suction"])
+
+
+def _hold_panel(loop) -> None:
+    """Suction on, the panel on the cup, the vacuum up (as the controller would report it)."""
+    if loop.gripper is None:
+        pytest.skip("the simulated controller has its own gripper: see the machine helper's tests")
+    loop.gripper.panel_present, loop.gripper.vacuum = True, 60e3
+    result, frames = loop.core.request_suction(True, loop.t)
+    assert result.ok, result.reason
+    loop.deliver(frames)
+    loop.run(0.05)
+
+
+def test_gripper_frames_go_out_on_the_manipulators_channel_every_20_ms(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    arm = loop.core.layout.channels.index(next(c for c in loop.core.layout.channels if c.name == "arm"))
+    assert loop.core.gripper.channel == arm
+    _hold_panel(loop)
+    since = loop.t
+    loop.run(0.2)
+    frames = _gripper_frames(loop, since)
+    assert {f.channel for _, f in frames} == {arm}
+    assert 9 <= len(frames) <= 11 and all(_suction(loop, f) == SuctionCommand.ON for _, f in frames)
+
+
+def test_suction_off_only_while_enabled_and_never_sent_otherwise(closed_loop) -> None:
+    loop = closed_loop()
+    loop.run(0.1)
+    result, _ = loop.core.request_suction(True, loop.t)
+    assert not result.ok and "DISABLED" in result.reason
+    loop.enable()
+    _hold_panel(loop)
+    loop.deliver(loop.core.request_estop(loop.t, "console")[1])
+    result, frames = loop.core.request_suction(False, loop.t)
+    assert not result.ok and "ESTOP" in result.reason
+    assert all(_suction(loop, f) == SuctionCommand.ON for f in frames)
+    loop.run(0.2)
+    loop.deliver(loop.core.request_reset(loop.t)[1])
+    result, _ = loop.core.request_suction(False, loop.t)
+    assert not result.ok and "DISABLED" in result.reason
+    loop.run(0.2)
+    assert all(_suction(loop, f) == SuctionCommand.ON for _, f in _gripper_frames(loop)), "e-stop, reset: still ON"
+    loop.hold_still()
+    loop.deliver(loop.core.request_enable(loop.t)[1])
+    assert loop.run(1.0, lambda: loop.core.machine.active)
+    result, frames = loop.core.request_suction(False, loop.t)
+    assert result.ok and [_suction(loop, f) for f in frames] == [SuctionCommand.OFF], "at once on the change"
+
+
+def test_vacuum_below_the_threshold_is_one_vacuum_lost_fault(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    _hold_panel(loop)
+    assert loop.core.status(loop.t).gripper.holding
+    loop.gripper.vacuum = 39e3
+    assert loop.run(0.011, lambda: loop.core.machine.state == DriverState.FAULT), "within one feedback period"
+    loop.run(0.3)
+    assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.VACUUM_LOST, "gripper")]
+    assert all(_suction(loop, f) == SuctionCommand.ON for _, f in _gripper_frames(loop)), "the fault keeps it ON"
+
+
+def test_no_vacuum_fault_while_the_vacuum_builds_up(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    if loop.gripper is None:
+        pytest.skip("the simulated controller has its own gripper")
+    loop.gripper.panel_present, loop.gripper.vacuum = True, 5e3
+    loop.deliver(loop.core.request_suction(True, loop.t)[1])
+    loop.run(0.5)
+    assert loop.core.machine.active
+    loop.gripper.vacuum = 60e3
+    loop.run(0.05)
+    loop.gripper.vacuum = 20e3
+    assert loop.run(0.05, lambda: loop.core.machine.state == DriverState.FAULT)
+
+
+def test_the_controllers_vacuum_alarm_is_a_fault(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    _hold_panel(loop)
+    loop.gripper.alarm = True
+    assert loop.run(0.05, lambda: loop.core.machine.state == DriverState.FAULT)
+    assert loop.core.machine.faults[0].key == (FaultKind.VACUUM_LOST, "gripper")
+
+
+def test_gripper_feedback_missing_is_one_fault(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    if loop.gripper is None:
+        pytest.skip("the simulated controller has its own gripper")
+    loop.gripper.silent = True
+    loop.run(0.5)
+    assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.GRIPPER_FEEDBACK, "gripper")]
+    result, _ = loop.core.request_suction(True, loop.t)
+    assert not result.ok and "feedback" in result.reason
+
+
+def test_status_is_plain_data(closed_loop) -> None:
+    loop = closed_loop()
+    loop.enable()
+    status = loop.core.status(loop.t)
+    assert (status.state, status.active, status.enable_required) == (DriverState.ENABLED, True, False)
+    assert status.channels == CHANNELS and len(status.controller_states) == 3
+    assert status.gripper.hold_threshold == loop.core.config.vacuum_hold_threshold
