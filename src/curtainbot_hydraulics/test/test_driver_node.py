@@ -10,17 +10,20 @@ import can
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+from curtainbot_hydraulics.faults import FaultKind
 from curtainbot_hydraulics.simulated_controller import ControllerTiming
 from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
 from curtainbot_model.cylinder_geometry import CylinderGeometry
-from curtainbot_msgs.msg import CylinderStates, JointCommand
+from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
 
@@ -41,6 +44,30 @@ class Sniffer(can.Listener):
             return [f for f in self.frames if f[0] >= t]
 
 
+class NodeGripperStandIn:
+    """MC_Gripper every 10 ms on the gripper's channel for a simulated controller without a gripper
+    (the controller answers PC_Gripper itself once helper "machine"'s branch is in)."""
+
+    def __init__(self, codec, channel: str) -> None:
+        self.codec = codec
+        self.bus = can.Bus(interface="virtual", channel=channel)
+        self.suction_on, self.panel_present, self.vacuum, self.counter = False, False, 0.0, 0
+
+    def step(self) -> None:
+        while (msg := self.bus.recv(timeout=0.0)) is not None:
+            if msg.arbitration_id == 0x110:
+                self.suction_on = int(self.codec.decode(0x110, bytes(msg.data)).signals["suction"]) == 1
+        self.counter += 1
+        values = {
+            "vacuum": self.vacuum,
+            "suction_on": float(self.suction_on),
+            "panel_present": float(self.panel_present),
+            "vacuum_alarm": 0.0,
+        }
+        data = self.codec.encode("MC_Gripper", values, self.counter)
+        self.bus.send(can.Message(arbitration_id=0x3E0, data=data, is_extended_id=False))
+
+
 class Machine:
     def __init__(self, context, channels, **parameters) -> None:
         self.context = context
@@ -51,6 +78,8 @@ class Machine:
             "command_timeout": 0.1,
             "heartbeat_timeout": 0.3,
             "feedback_timeout": 0.3,
+            "max_command_age": 0.3,  # the probe's commands wait for the one executor thread too
+            "max_command_future": 0.3,
             **parameters,
         }
         sim_config = DriverConfig(channels=tuple(channels))
@@ -73,8 +102,18 @@ class Machine:
             "estop": self.probe.create_client(Trigger, "estop"),
             "reset_faults": self.probe.create_client(Trigger, "reset_faults"),
         }
+        self.status: list[DriverStatus] = []
+        reliable = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+        self.probe.create_subscription(DriverStatus, "driver_status", self.status.append, reliable)
+        self.clients["suction"] = self.probe.create_client(SetBool, "suction")
         self.target: np.ndarray | None = None
+        self.stamp_offset = 0.0  # [s] added to the commands' stamps
         self.command_timer = self.probe.create_timer(0.01, self._publish_command)
+        self.gripper = None
+        if getattr(self.sim.controller, "gripper", None) is None:  # no simulated gripper yet
+            codec = self.driver.core.codec
+            self.gripper = NodeGripperStandIn(codec, channels[self.driver.core.gripper.channel])
+            self.probe.create_timer(0.01, self.gripper.step)
         self.sniffer = Sniffer()
         self.sniffer.index_of = {name: k for k, name in enumerate(channels)}
         self.sniff_buses = [can.Bus(interface="virtual", channel=name) for name in channels]
@@ -98,7 +137,8 @@ class Machine:
         if self.target is None:
             return
         msg = JointCommand()
-        msg.header.stamp = self.probe.get_clock().now().to_msg()
+        stamp = self.probe.get_clock().now() + Duration(nanoseconds=round(self.stamp_offset * 1e9))
+        msg.header.stamp = stamp.to_msg()
         msg.name = list(self.driver.core.robot.joint_names)
         msg.position = self.target.tolist()
         msg.velocity = [0.0] * 24
@@ -136,6 +176,8 @@ class Machine:
         return None
 
     def close(self) -> None:
+        if self.gripper is not None:
+            self.gripper.bus.shutdown()
         for notifier in self.notifiers:
             notifier.stop()
         for bus in self.sniff_buses:
@@ -169,7 +211,7 @@ def test_commands_reach_the_bus_and_states_converge(machine, robot) -> None:
     m.target = target
     start = time.time()
     m.spin(3.0)
-    assert m.state() == "ENABLED/ACTIVE", m.driver.core.machine.faults
+    assert m.state() == "ENABLED/ACTIVE", (m.driver.core.stats, m.driver.core.last_rejection)
     # The set-point frames on the bus carry the geometry's extensions for the commanded angles.
     setpoints = {fid: _decode(m, fid, data) for _, _, fid, data in m.sniffer.since(start + 0.5) if 0x200 <= fid < 0x21E}
     assert len(setpoints) == 30
@@ -267,8 +309,13 @@ def test_malformed_frames_and_bad_commands_leave_the_node_running(machine, chann
         (list(m.driver.core.robot.joint_names), [0.0] * 23),
     ):
         msg = JointCommand()
+        msg.header.stamp = m.probe.get_clock().now().to_msg()
         msg.name, msg.position = names, position
-        m.commands.publish(msg)
+        rejected = m.driver.core.stats["rejected_commands"]
+        for _ in range(20):  # depth 1: the regular stream may overwrite one before the driver takes it
+            m.commands.publish(msg)
+            if m.spin(0.2, lambda rejected=rejected: m.driver.core.stats["rejected_commands"] > rejected):
+                break
     count = len(m.joint_states)
     m.spin(1.0)
     assert len(m.joint_states) > count + 20, "still publishing"
@@ -291,7 +338,7 @@ def test_bus_errors_fault_and_the_bus_is_reopened(machine) -> None:
 
     channel.bus.send = broken
     assert m.spin(2.0, lambda: m.state() == "FAULT")
-    assert any("bus error on arm" in f for f in m.driver.core.machine.faults)
+    assert any(f.key == (FaultKind.BUS_ERROR, "arm") for f in m.driver.core.machine.faults)
     assert m.spin(2.0, lambda: m.driver.core.channel_stats[2]["reopens"] >= 1)
     assert m.driver.buses.channels[2].is_open
     assert m.call("reset_faults", Trigger.Request()).success
@@ -311,3 +358,64 @@ def test_can_traffic_is_logged(machine, tmp_path) -> None:
     ids = {f.arbitration_id for f in frames}
     assert {0x100, 0x700, 0x200, 0x300} <= ids  # control and heartbeat, set-points and feedback
     assert {f.is_rx for f in frames} == {True, False}
+
+
+@pytest.mark.parametrize("offset", [-1.0, 1.0, -1000.0, 1000.0], ids=["stale", "future", "very_old", "far_future"])
+def test_commands_with_stale_or_future_stamps_are_rejected(machine, offset) -> None:
+    m = machine(command_timeout=0.05)
+    m.enable_and_follow()
+    m.stamp_offset = offset
+    assert m.spin(2.0, lambda: m.state() == "ENABLED/HOLD"), "the watchdog holds: no command is accepted"
+    rejected = m.driver.core.stats["stale_commands"]
+    assert m.spin(2.0, lambda: m.driver.core.stats["stale_commands"] >= rejected + 10)
+    assert m.driver.core.stats["stale_commands"] == m.driver.core.stats["rejected_commands"]
+    assert m.spin(2.0, lambda: int(_values(m, "hydraulics_driver: state").get("stale_commands", 0)) > 0)
+    m.stamp_offset = 0.0
+    m.spin(0.3)
+    assert m.state() == "ENABLED/HOLD", ("fresh commands alone do not resume", m.driver.core.machine.faults)
+    assert m.call("enable", SetBool.Request(data=True)).success
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE")
+
+
+def _values(m: Machine, name: str) -> dict[str, str]:
+    status = m.last_diagnostic(name)
+    return {kv.key: kv.value for kv in status.values} if status is not None else {}
+
+
+def test_resume_after_a_watchdog_hold_needs_an_enable_and_driver_status_says_so(machine) -> None:
+    m = machine(command_timeout=0.05)
+    m.enable_and_follow()
+    assert m.spin(2.0, lambda: m.status and m.status[-1].active and not m.status[-1].enable_required)
+    target = m.target
+    m.target = None
+    assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
+    m.target = target
+    assert m.spin(2.0, lambda: m.status and m.status[-1].enable_required and not m.status[-1].active)
+    m.spin(0.5)
+    assert m.state() == "ENABLED/HOLD"
+    status = m.status[-1]
+    assert status.state == DriverStatus.STATE_ENABLED and list(status.channels) == ["legs_left", "legs_right", "arm"]
+    assert len(status.controller_states) == 3 and not status.faults
+    assert m.call("enable", SetBool.Request(data=True)).success
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE")
+    assert m.spin(2.0, lambda: m.status[-1].active and not m.status[-1].enable_required)
+
+
+def test_suction_service_and_gripper_status(machine) -> None:
+    m = machine()
+    m.enable_and_follow()
+    if m.gripper is not None:
+        m.gripper.panel_present, m.gripper.vacuum = True, 60e3
+    on = m.call("suction", SetBool.Request(data=True))
+    assert on.success, on.message
+    assert m.spin(2.0, lambda: m.status and m.status[-1].gripper.suction_commanded and m.status[-1].gripper.suction_on)
+    gripper = m.status[-1].gripper
+    assert gripper.hold_threshold == 40000.0 and gripper.feedback_age < 0.5
+    assert m.call("estop", Trigger.Request()).success
+    off = m.call("suction", SetBool.Request(data=False))
+    assert not off.success and "ESTOP" in off.message
+    assert m.spin(2.0, lambda: m.status[-1].state == DriverStatus.STATE_ESTOP)
+    faults = [(f.kind, f.source) for f in m.status[-1].faults]
+    assert faults[0] == (FaultKind.ESTOP, "service"), faults
+    assert {kind for kind, _ in faults} <= {FaultKind.ESTOP, FaultKind.EMCY, FaultKind.AXIS_FAULT}, faults
+    assert m.status[-1].gripper.suction_commanded, "the e-stop leaves the suction on"

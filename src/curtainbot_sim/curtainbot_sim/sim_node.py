@@ -223,6 +223,7 @@ def machine_nodes(context=None, **driver_arguments) -> tuple[Node, SimulationNod
     driver = HydraulicsDriverNode(
         context=context,
         steady_clock=lambda: simulation[0].machine.time if simulation else 0.0,
+        command_clock=lambda: simulation[0].machine.time if simulation else 0.0,  # command stamps: sim time
         polled_buses=True,
         **driver_arguments,
     )
