@@ -215,8 +215,11 @@ class HydraulicsDriverCore:
         elif name == "MC_Heartbeat":
             self.monitor.handle_heartbeat(channel, frame.signals, frame.counter, now)
         elif name == "MC_Emcy":
-            if int(frame.signals["fault_code"]) == FaultCode.VACUUM_LOW:
+            code = int(frame.signals["fault_code"])
+            if code == FaultCode.VACUUM_LOW:
                 self._fault(FaultKind.VACUUM_LOST, GRIPPER_SOURCE, "EMCY VACUUM_LOW from the controller", now)
+            elif code == FaultCode.ESTOP and self.machine.state == DriverState.ESTOP:
+                self.monitor.record_fault_code(frame.signals)  # the controller acknowledges our e-stop
             else:
                 self.monitor.handle_emcy(channel, frame.signals, now)
         elif name == "MC_Diag":
@@ -540,6 +543,8 @@ class HydraulicsDriverCore:
         self.channel_stats[channel]["tx"] += frames
 
     def _fault(self, kind: FaultKind, source: str, detail: str, now: float) -> None:
+        if kind == FaultKind.AXIS_FAULT and self.machine.state == DriverState.ESTOP:
+            return  # the axes' FAULT is the e-stop's own consequence (cylinder_states shows it)
         fault = Fault(kind, source, detail, now)
         if self.machine.raise_fault(fault, now):
             self._event(ERROR, f"FAULT {fault.describe()}")

@@ -187,6 +187,11 @@ class FeedbackMonitor:
             detail = f"EMCY from {where} on {self.layout.channels[channel].name}: {fault_name(code)}"
             self.raise_fault(FaultKind.EMCY, source, detail, now)
 
+    def record_fault_code(self, s: dict[str, float]) -> None:
+        axis = int(s["axis"])
+        if 0 <= axis < self.n_cylinders:
+            self.fault_code[axis] = int(s["fault_code"])
+
     def handle_diag(self, s: dict[str, float]) -> None:
         axis = int(s["axis"])
         if 0 <= axis < self.n_cylinders:

@@ -415,7 +415,6 @@ def test_suction_service_and_gripper_status(machine) -> None:
     off = m.call("suction", SetBool.Request(data=False))
     assert not off.success and "ESTOP" in off.message
     assert m.spin(2.0, lambda: m.status[-1].state == DriverStatus.STATE_ESTOP)
-    faults = [(f.kind, f.source) for f in m.status[-1].faults]
-    assert faults[0] == (FaultKind.ESTOP, "service"), faults
-    assert {kind for kind, _ in faults} <= {FaultKind.ESTOP, FaultKind.EMCY, FaultKind.AXIS_FAULT}, faults
+    m.spin(0.3)
+    assert [(f.kind, f.source) for f in m.status[-1].faults] == [(FaultKind.ESTOP, "service")]
     assert m.status[-1].gripper.suction_commanded, "the e-stop leaves the suction on"

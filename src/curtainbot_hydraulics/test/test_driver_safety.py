@@ -99,6 +99,8 @@ def test_estop_fault_names_its_requester(closed_loop) -> None:
     loop.enable()
     loop.deliver(loop.core.request_estop(loop.t, "console")[1])
     loop.deliver(loop.core.request_estop(loop.t, "console")[1])
+    loop.run(0.3)  # the axes go to FAULT and acknowledge with EMCY ESTOP: consequences, not new faults
+    assert all(s == 5 for s in loop.sim.axis_states())
     assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.ESTOP, "console")]
 
 
