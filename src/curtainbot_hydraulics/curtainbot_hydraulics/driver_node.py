@@ -3,7 +3,8 @@
 Subscribes `joint_commands` (depth 1: the newest only; stale or future stamps rejected);
 publishes `joint_states`, `cylinder_states`, `diagnostics` and `driver_status`
 (curtainbot_msgs/DriverStatus, reliable, depth 1, at status_rate and on every change);
-services `enable` and `suction` (std_srvs/SetBool), `estop` and `reset_faults` (std_srvs/Trigger).
+services `enable` and `suction` (std_srvs/SetBool), `estop` and `reset_faults` (std_srvs/Trigger),
+each under the node's private name too (`~/enable`: /hydraulics_driver/enable, ...).
 Frames are received by python-can notifier threads into a queue that the executor drains;
 nothing here blocks, and no callback lets an exception out.
 """
@@ -95,10 +96,14 @@ class HydraulicsDriverNode(Node):
             DriverStatus, "driver_status", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         )
         self.create_subscription(JointCommand, "joint_commands", self.joint_commands_callback, 1)
-        self.create_service(SetBool, "enable", self.enable_callback)
-        self.create_service(SetBool, "suction", self.suction_callback)
-        self.create_service(Trigger, "estop", self.estop_callback)
-        self.create_service(Trigger, "reset_faults", self.reset_faults_callback)
+        for service_type, name, callback in (
+            (SetBool, "enable", self.enable_callback),
+            (SetBool, "suction", self.suction_callback),
+            (Trigger, "estop", self.estop_callback),
+            (Trigger, "reset_faults", self.reset_faults_callback),
+        ):
+            self.create_service(service_type, f"~/{name}", callback)  # the node's private name
+            self.create_service(service_type, name, callback)  # the agreed name, kept
         self.create_timer(1.0 / self.config.setpoint_rate, self.control_timer_callback)
         # joint_states / cylinder_states and diagnostics go out from the control timer when their
         # rates are at most the set-point rate (fewer executor wake-ups, and the states right after

@@ -418,3 +418,19 @@ def test_suction_service_and_gripper_status(machine) -> None:
     m.spin(0.3)
     assert [(f.kind, f.source) for f in m.status[-1].faults] == [(FaultKind.ESTOP, "service")]
     assert m.status[-1].gripper.suction_commanded, "the e-stop leaves the suction on"
+
+
+def test_services_answer_under_the_nodes_private_names_too(machine) -> None:
+    m = machine()
+    assert m.spin(3.0, lambda: len(m.joint_states) > 0)
+    m.target = m.measured()
+    client = m.probe.create_client(SetBool, "/hydraulics_driver/enable")
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(SetBool.Request(data=True))
+    assert m.spin(5.0, future.done) and future.result().success
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE")
+    estop = m.probe.create_client(Trigger, "/hydraulics_driver/estop")
+    assert estop.wait_for_service(timeout_sec=5.0)
+    future = estop.call_async(Trigger.Request())
+    assert m.spin(5.0, future.done) and future.result().success
+    assert m.state() == "ESTOP"
