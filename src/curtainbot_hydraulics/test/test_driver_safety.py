@@ -7,6 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from curtainbot_hydraulics.driver_state_machine import Cause, DriverState, DriverStateMachine
 from curtainbot_hydraulics.episodes import ERROR, WARN
@@ -144,6 +146,26 @@ def test_stale_and_future_commands_are_rejected_once_per_episode(closed_loop, ro
     lines = [(level, text) for level, text in core.events if "joint_commands" in text]
     assert [level for level, _ in lines] == [WARN, 0], lines
     assert core.diagnostics(loop.t)[0].values["stale_commands"] == "6"
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(age=st.floats(-0.05, 0.05, allow_nan=False))
+def test_a_command_is_accepted_exactly_inside_the_stamp_window(driver_core, robot, nominal_q, age) -> None:
+    config = driver_core.config
+    inside = -config.max_command_future <= age <= config.max_command_age
+    stale = driver_core.stats["stale_commands"]
+    try:
+        driver_core.handle_command(list(robot.joint_names), nominal_q, [], [], 0.0, age)
+        accepted = True
+    except StaleCommandError:
+        accepted = False
+    assert accepted == inside
+    assert driver_core.stats["stale_commands"] == stale + (not inside)
+
+
+@pytest.fixture
+def driver_core(closed_loop):
+    return closed_loop().core
 
 
 def test_a_large_clamp_warns_once_per_episode(closed_loop, robot) -> None:
