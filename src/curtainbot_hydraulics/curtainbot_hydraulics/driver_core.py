@@ -394,7 +394,6 @@ class HydraulicsDriverCore:
             self.monitor.begin_reset(now, self.reset_pulse_until + self.config.feedback_timeout)
             if self.gripper is not None:
                 self.gripper.repeats = 0
-                self.gripper.restart_boot_timeout(now)
             for stats in self.channel_stats:
                 stats["checksum_errors"] = 0
             self.last_device_command = None
@@ -402,10 +401,10 @@ class HydraulicsDriverCore:
 
     def request_suction(self, on: bool, now: float) -> tuple[SuctionResult, list[OutFrame]]:
         """Suction on (granted unless DISABLED or without gripper feedback) or off (a release:
-        only in ENABLED); the PC_Gripper frame goes out at once when the command changes."""
+        only in ENABLED/ACTIVE); the PC_Gripper frame goes out at once when the command changes."""
         if self.gripper is None:
             return SuctionResult(False, "refused: this layout has no gripper channel"), []
-        result = self.gripper.request(on, self.machine.state, now)
+        result = self.gripper.request(on, self.machine.state, self.machine.sends_setpoints, now)
         self._event(OK if result.ok else WARN, f"suction {'on' if on else 'off'}: {result.reason}")
         return result, self.gripper.frames_due(now)
 
@@ -426,8 +425,10 @@ class HydraulicsDriverCore:
         """Supervise (boot, heartbeat, feedback timeouts, watchdog), advance the state machine,
         and return the due frames (control/heartbeat, e-stop repeats, gripper, pending set-points)."""
         self.monitor.supervise(now, self.bus_down)
-        if self.gripper is not None and self.bus_down[self.gripper.channel] is None:
-            self.gripper.supervise(now)
+        if self.gripper is not None:
+            since = self.monitor.alive_since(self.gripper.channel, now)
+            if since is not None and self.bus_down[self.gripper.channel] is None:
+                self.gripper.supervise(now, since)
         fresh = now - self.last_command_time <= self.config.effective_command_timeout
         transition = self.machine.update(now, self.monitor.axes_holding(), fresh, self._activation_ok(fresh))
         if transition is not None:

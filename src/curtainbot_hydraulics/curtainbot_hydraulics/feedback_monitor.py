@@ -235,6 +235,13 @@ class FeedbackMonitor:
                         now,
                     )
 
+    def alive_since(self, channel: int, now: float) -> float | None:
+        """Time of the channel controller's first heartbeat while its heartbeat is alive, else None."""
+        last = self.heartbeat_time[channel]
+        if last is None or now - last > self.config.heartbeat_timeout:
+            return None
+        return self.first_heartbeat_time[channel]
+
     def axes_holding(self) -> bool:
         states = self.axis_state
         return bool(np.all((states == _HOLD) | (states == _ACTIVE)))

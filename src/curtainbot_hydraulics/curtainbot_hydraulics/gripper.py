@@ -50,7 +50,6 @@ class GripperDriver:
         self.config = config
         self.encode = encode
         self.raise_fault = raise_fault
-        self.started_at = now
         self.commanded: bool | None = None  # None: no request yet and no feedback (nothing sent)
         self.requested = False  # an operator request set the command (else it mirrors the feedback)
         self.next_frame = now
@@ -107,14 +106,16 @@ class GripperDriver:
         detail += " with the suction on and the panel present"
         self.raise_fault(FaultKind.VACUUM_LOST, GRIPPER_SOURCE, detail, now)
 
-    def supervise(self, now: float) -> None:
-        """Feedback missing for feedback_timeout, or never heard within boot_timeout."""
+    def supervise(self, now: float, controller_since: float) -> None:
+        """Feedback missing for feedback_timeout, or never heard within feedback_timeout of its
+        controller's first heartbeat (a silent controller is the channel's fault, not the gripper's)."""
         if self.feedback_time is None:
-            if now - self.started_at > self.config.boot_timeout:
+            if now - controller_since > self.config.feedback_timeout:
                 self.raise_fault(
                     FaultKind.GRIPPER_FEEDBACK,
                     GRIPPER_SOURCE,
-                    f"no MC_Gripper within boot_timeout {self.config.boot_timeout} s",
+                    f"no MC_Gripper within feedback_timeout {self.config.feedback_timeout} s of the controller's "
+                    "first heartbeat",
                     now,
                 )
         elif now - self.feedback_time > self.config.feedback_timeout:
@@ -126,14 +127,11 @@ class GripperDriver:
                 now,
             )
 
-    def restart_boot_timeout(self, now: float) -> None:
-        if self.feedback_time is None:
-            self.started_at = now
-
     # Commands ----------------------------------------------------------------------------
-    def request(self, on: bool, state: DriverState, now: float) -> SuctionResult:
-        """Suction on: granted unless DISABLED or without gripper feedback. Off (release): only in
-        ENABLED (HOLD or ACTIVE), refused otherwise with the reason."""
+    def request(self, on: bool, state: DriverState, active: bool, now: float) -> SuctionResult:
+        """Suction on: granted unless DISABLED or without gripper feedback. Off (release): only while
+        ENABLED and ACTIVE (following joint_commands), refused otherwise with the reason: a machine
+        that holds (watchdog, e-stop, fault) never lets go of its panel."""
         if self.feedback_time is None or now - self.feedback_time > self.config.feedback_timeout:
             return SuctionResult(False, "refused: no gripper feedback (MC_Gripper)")
         if on:
@@ -142,8 +140,9 @@ class GripperDriver:
             self.requested = True
             self._set(True)
             return SuctionResult(True, "suction on")
-        if state != DriverState.ENABLED:
-            return SuctionResult(False, f"release refused: the driver is {state.name}, not ENABLED")
+        if state != DriverState.ENABLED or not active:
+            label = "ENABLED/HOLD" if state == DriverState.ENABLED else state.name
+            return SuctionResult(False, f"release refused: the driver is {label}, not ENABLED/ACTIVE")
         self.requested = True
         self._set(False)
         return SuctionResult(True, "suction off: release")

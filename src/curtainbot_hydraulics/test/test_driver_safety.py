@@ -223,7 +223,7 @@ def test_gripper_frames_go_out_on_the_manipulators_channel_every_20_ms(closed_lo
     assert 9 <= len(frames) <= 11 and all(_suction(loop, f) == SuctionCommand.ON for _, f in frames)
 
 
-def test_suction_off_only_while_enabled_and_never_sent_otherwise(closed_loop) -> None:
+def test_suction_off_only_while_active_and_never_sent_otherwise(closed_loop) -> None:
     loop = closed_loop()
     loop.run(0.1)
     result, _ = loop.core.request_suction(True, loop.t)
@@ -243,6 +243,8 @@ def test_suction_off_only_while_enabled_and_never_sent_otherwise(closed_loop) ->
     loop.hold_still()
     loop.deliver(loop.core.request_enable(loop.t)[1])
     assert loop.run(1.0, lambda: loop.core.machine.active)
+    held = loop.core.gripper.request(False, DriverState.ENABLED, False, loop.t)
+    assert not held.ok and "ENABLED/HOLD" in held.reason, "a holding machine never lets go"
     result, frames = loop.core.request_suction(False, loop.t)
     assert result.ok and [_suction(loop, f) for f in frames] == [SuctionCommand.OFF], "at once on the change"
 
