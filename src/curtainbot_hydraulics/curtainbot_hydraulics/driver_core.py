@@ -39,7 +39,7 @@ from curtainbot_hydraulics.exceptions import (
 from curtainbot_hydraulics.faults import GRIPPER_SOURCE, Fault, FaultKind
 from curtainbot_hydraulics.feedback_monitor import FeedbackMonitor
 from curtainbot_hydraulics.gripper import GripperDriver, GripperStatus, SuctionResult
-from curtainbot_hydraulics.protocol import COUNTER_MODULO, FEEDBACK_BASE_ID, FaultCode, SetpointMode
+from curtainbot_hydraulics.protocol import COUNTER_MODULO, FEEDBACK_BASE_ID, AxisState, FaultCode, SetpointMode
 from curtainbot_hydraulics.setpoint_scheduler import OutFrame, SetpointScheduler
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.exceptions import ModelError
@@ -400,11 +400,14 @@ class HydraulicsDriverCore:
         return result, self._control_frames_if_changed(now)
 
     def request_suction(self, on: bool, now: float) -> tuple[SuctionResult, list[OutFrame]]:
-        """Suction on (granted unless DISABLED or without gripper feedback) or off (a release:
-        only in ENABLED/ACTIVE); the PC_Gripper frame goes out at once when the command changes."""
+        """Suction on (granted unless DISABLED or without gripper feedback) or off (a release: only in
+        ENABLED/ACTIVE with the gripper channel's axes reporting ACTIVE, the only state in which the
+        controller vents); the PC_Gripper frame goes out at once when the command changes."""
         if self.gripper is None:
             return SuctionResult(False, "refused: this layout has no gripper channel"), []
-        result = self.gripper.request(on, self.machine.state, self.machine.sends_setpoints, now)
+        channel_axes = self.monitor.cylinder_channel == self.gripper.channel
+        axes_active = bool(np.all(self.monitor.axis_state[channel_axes] == int(AxisState.ACTIVE)))
+        result = self.gripper.request(on, self.machine.state, self.machine.sends_setpoints, axes_active, now)
         self._event(OK if result.ok else WARN, f"suction {'on' if on else 'off'}: {result.reason}")
         return result, self.gripper.frames_due(now)
 

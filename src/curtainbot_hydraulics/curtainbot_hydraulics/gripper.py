@@ -128,10 +128,12 @@ class GripperDriver:
             )
 
     # Commands ----------------------------------------------------------------------------
-    def request(self, on: bool, state: DriverState, active: bool, now: float) -> SuctionResult:
+    def request(self, on: bool, state: DriverState, active: bool, axes_active: bool, now: float) -> SuctionResult:
         """Suction on: granted unless DISABLED or without gripper feedback. Off (release): only while
         ENABLED and ACTIVE (following joint_commands), refused otherwise with the reason: a machine
-        that holds (watchdog, e-stop, fault) never lets go of its panel."""
+        that holds (watchdog, e-stop, fault) never lets go of its panel. And only once the axes of
+        the gripper's channel report ACTIVE (`axes_active`): the controller refuses an OFF before,
+        and a refused OFF stays refused, so granting it would report a release that never happens."""
         if self.feedback_time is None or now - self.feedback_time > self.config.feedback_timeout:
             return SuctionResult(False, "refused: no gripper feedback (MC_Gripper)")
         if on:
@@ -143,6 +145,8 @@ class GripperDriver:
         if state != DriverState.ENABLED or not active:
             label = "ENABLED/HOLD" if state == DriverState.ENABLED else state.name
             return SuctionResult(False, f"release refused: the driver is {label}, not ENABLED/ACTIVE")
+        if not axes_active:
+            return SuctionResult(False, "release refused: the gripper channel's axes do not report ACTIVE yet")
         self.requested = True
         self._set(False)
         return SuctionResult(True, "suction off: release")

@@ -37,40 +37,6 @@ def nominal_q(robot: RobotConfig) -> np.ndarray:
     return np.array([0.5 * (j.lower + j.upper) for j in robot.joints])
 
 
-class GripperStandIn:
-    """MC_Gripper every 10 ms on the gripper's channel, for a simulated controller without a gripper.
-
-    The simulated controller answers PC_Gripper itself once it has one (helper branch
-    "machine"); until then the driver's tests feed the gripper's feedback from here."""
-
-    def __init__(self, codec: Codec, channel: int) -> None:
-        self.codec, self.channel = codec, channel
-        self.suction_on, self.panel_present, self.vacuum, self.alarm = False, False, 0.0, False
-        self.counter, self.next_time, self.silent = 0, 0.0, False
-
-    def receive(self, frames) -> None:
-        for f in frames:
-            if f.name == "PC_Gripper":
-                self.suction_on = int(self.codec.decode(f.frame_id, f.data).signals["suction"]) == 1
-
-    def frames(self, t: float) -> list[tuple[int, int, bytes]]:
-        if self.silent or t < self.next_time:
-            return []
-        self.next_time = max(self.next_time + 0.01, t)
-        self.counter += 1
-        values = {
-            "vacuum": self.vacuum,
-            "suction_on": float(self.suction_on),
-            "panel_present": float(self.panel_present),
-            "vacuum_alarm": float(self.alarm),
-        }
-        return [(self.channel, 0x3E0, self.codec.encode("MC_Gripper", values, self.counter))]
-
-
-def simulated_gripper_missing(sim) -> bool:
-    return getattr(sim, "gripper", None) is None
-
-
 class ClosedLoop:
     """A driver core and the simulated controllers exchanging frames every `dt` on a fake clock."""
 
@@ -82,26 +48,20 @@ class ClosedLoop:
         self.sent: list = []  # every frame the driver sent: (t, OutFrame)
         self.command: Callable[[float], tuple] | None = None  # t -> (names, q, qd, tau)
         self.link_up = True
-        channel = self.core.gripper.channel if self.core.gripper is not None else None
-        missing = simulated_gripper_missing(self.sim) and channel is not None
-        self.gripper = GripperStandIn(codec, channel) if missing else None
+        self.lost_ids: set[int] = set()  # ids of controller frames that never reach the driver (a silent gripper)
 
     def deliver(self, frames) -> None:
         for frame in frames:
             self.sent.append((self.t, frame))
         if self.link_up:  # the batched path, as the simulated machine node takes them
             self.sim.receive_frames([(f.channel, f.frame_id, f.data) for f in frames])
-            if self.gripper is not None:
-                self.gripper.receive(frames)
 
     def run(self, duration: float, until: Callable[[], bool] | None = None) -> bool:
         for _ in range(round(duration / self.dt)):
             if self.command is not None:
                 names, q, qd, tau = self.command(self.t)
                 self.deliver(self.core.handle_command(names, q, qd, tau, self.t))
-            received = self.sim.advance(self.dt)
-            if self.gripper is not None and self.link_up:
-                received += self.gripper.frames(self.t)
+            received = [f for f in self.sim.advance(self.dt) if f[1] not in self.lost_ids]
             self.core.handle_frames(received, self.t)  # batched, as the node does
             self.deliver(self.core.tick(self.t))
             self.t += self.dt

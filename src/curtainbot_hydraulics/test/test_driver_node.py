@@ -44,30 +44,6 @@ class Sniffer(can.Listener):
             return [f for f in self.frames if f[0] >= t]
 
 
-class NodeGripperStandIn:
-    """MC_Gripper every 10 ms on the gripper's channel for a simulated controller without a gripper
-    (the controller answers PC_Gripper itself once helper "machine"'s branch is in)."""
-
-    def __init__(self, codec, channel: str) -> None:
-        self.codec = codec
-        self.bus = can.Bus(interface="virtual", channel=channel)
-        self.suction_on, self.panel_present, self.vacuum, self.counter = False, False, 0.0, 0
-
-    def step(self) -> None:
-        while (msg := self.bus.recv(timeout=0.0)) is not None:
-            if msg.arbitration_id == 0x110:
-                self.suction_on = int(self.codec.decode(0x110, bytes(msg.data)).signals["suction"]) == 1
-        self.counter += 1
-        values = {
-            "vacuum": self.vacuum,
-            "suction_on": float(self.suction_on),
-            "panel_present": float(self.panel_present),
-            "vacuum_alarm": 0.0,
-        }
-        data = self.codec.encode("MC_Gripper", values, self.counter)
-        self.bus.send(can.Message(arbitration_id=0x3E0, data=data, is_extended_id=False))
-
-
 class Machine:
     def __init__(self, context, channels, **parameters) -> None:
         self.context = context
@@ -109,11 +85,6 @@ class Machine:
         self.target: np.ndarray | None = None
         self.stamp_offset = 0.0  # [s] added to the commands' stamps
         self.command_timer = self.probe.create_timer(0.01, self._publish_command)
-        self.gripper = None
-        if getattr(self.sim.controller, "gripper", None) is None:  # no simulated gripper yet
-            codec = self.driver.core.codec
-            self.gripper = NodeGripperStandIn(codec, channels[self.driver.core.gripper.channel])
-            self.probe.create_timer(0.01, self.gripper.step)
         self.sniffer = Sniffer()
         self.sniffer.index_of = {name: k for k, name in enumerate(channels)}
         self.sniff_buses = [can.Bus(interface="virtual", channel=name) for name in channels]
@@ -176,8 +147,6 @@ class Machine:
         return None
 
     def close(self) -> None:
-        if self.gripper is not None:
-            self.gripper.bus.shutdown()
         for notifier in self.notifiers:
             notifier.stop()
         for bus in self.sniff_buses:
@@ -404,12 +373,16 @@ def test_resume_after_a_watchdog_hold_needs_an_enable_and_driver_status_says_so(
 def test_suction_service_and_gripper_status(machine) -> None:
     m = machine()
     m.enable_and_follow()
-    if m.gripper is not None:
-        m.gripper.panel_present, m.gripper.vacuum = True, 60e3
+    m.sim.controller.gripper.panel_present = True  # a panel on the simulated controller's cup
     on = m.call("suction", SetBool.Request(data=True))
     assert on.success, on.message
-    assert m.spin(2.0, lambda: m.status and m.status[-1].gripper.suction_commanded and m.status[-1].gripper.suction_on)
+    assert m.spin(
+        3.0,
+        lambda: m.status and m.status[-1].gripper.suction_commanded and m.status[-1].gripper.suction_on,
+    )
+    assert m.spin(3.0, lambda: m.status[-1].gripper.holding), "the vacuum pumps down to hold the panel"
     gripper = m.status[-1].gripper
+    assert gripper.panel_present and gripper.vacuum >= gripper.hold_threshold
     assert gripper.hold_threshold == 40000.0 and gripper.feedback_age < 0.5
     assert m.call("estop", Trigger.Request()).success
     off = m.call("suction", SetBool.Request(data=False))

@@ -4,6 +4,7 @@ controller on a fake clock."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,7 @@ from curtainbot_hydraulics.driver_state_machine import Cause, DriverState, Drive
 from curtainbot_hydraulics.episodes import ERROR, WARN
 from curtainbot_hydraulics.exceptions import StaleCommandError
 from curtainbot_hydraulics.faults import Fault, FaultKind
-from curtainbot_hydraulics.protocol import SuctionCommand
+from curtainbot_hydraulics.protocol import EMCY_ID, GRIPPER_FEEDBACK_ID, AxisState, SuctionCommand
 
 CHANNELS = ("legs_left", "legs_right", "arm")
 
@@ -200,14 +201,16 @@ def _suction(loop, frame) -> int:
 
 
 def _hold_panel(loop) -> None:
-    """Suction on, the panel on the cup, the vacuum up (as the controller would report it)."""
-    if loop.gripper is None:
-        pytest.skip("the simulated controller has its own gripper: see the machine helper's tests")
-    loop.gripper.panel_present, loop.gripper.vacuum = True, 60e3
+    """A panel seated on the simulated controller's cup, the suction on and the vacuum pumped down to
+    near the supply vacuum (0.83 s: 75 of 80 kPa), as the driver's status shows it."""
+    gripper = loop.sim.gripper
+    gripper.panel_present = True
     result, frames = loop.core.request_suction(True, loop.t)
     assert result.ok, result.reason
     loop.deliver(frames)
-    loop.run(0.05)
+    assert loop.run(2.0, lambda: loop.core.gripper.vacuum >= 0.94 * gripper.p.supply_vacuum), loop.core.gripper.vacuum
+    status = loop.core.status(loop.t).gripper
+    assert status.holding and status.suction_on and status.panel_present and not loop.core.machine.faults
 
 
 def test_gripper_frames_go_out_on_the_manipulators_channel_every_20_ms(closed_loop) -> None:
@@ -221,6 +224,7 @@ def test_gripper_frames_go_out_on_the_manipulators_channel_every_20_ms(closed_lo
     frames = _gripper_frames(loop, since)
     assert {f.channel for _, f in frames} == {arm}
     assert 9 <= len(frames) <= 11 and all(_suction(loop, f) == SuctionCommand.ON for _, f in frames)
+    assert loop.sim.stats["gripper_commands"] >= 9 and loop.sim.stats["gripper_refused"] == 0, "the controller obeys"
 
 
 def test_suction_off_only_while_active_and_never_sent_otherwise(closed_loop) -> None:
@@ -240,57 +244,87 @@ def test_suction_off_only_while_active_and_never_sent_otherwise(closed_loop) -> 
     assert not result.ok and "DISABLED" in result.reason
     loop.run(0.2)
     assert all(_suction(loop, f) == SuctionCommand.ON for _, f in _gripper_frames(loop)), "e-stop, reset: still ON"
+    assert loop.core.status(loop.t).gripper.holding, "the controller kept the panel through e-stop and reset"
     loop.hold_still()
     loop.deliver(loop.core.request_enable(loop.t)[1])
     assert loop.run(1.0, lambda: loop.core.machine.active)
-    held = loop.core.gripper.request(False, DriverState.ENABLED, False, loop.t)
+    held = loop.core.gripper.request(False, DriverState.ENABLED, False, True, loop.t)
     assert not held.ok and "ENABLED/HOLD" in held.reason, "a holding machine never lets go"
+    early = loop.core.gripper.request(False, DriverState.ENABLED, True, False, loop.t)
+    assert not early.ok and "ACTIVE" in early.reason, "not before the controller's axes are ACTIVE (it would refuse)"
+    arm_axes = loop.sim.channel_of == loop.core.gripper.channel
+    assert loop.run(0.1, lambda: all(loop.core.axis_state[arm_axes] == AxisState.ACTIVE))
     result, frames = loop.core.request_suction(False, loop.t)
     assert result.ok and [_suction(loop, f) for f in frames] == [SuctionCommand.OFF], "at once on the change"
+    loop.deliver(frames)
+    assert loop.run(0.05, lambda: not loop.core.status(loop.t).gripper.suction_on), "the controller vents the cup"
+    assert loop.sim.stats["gripper_refused"] == 0 and not loop.core.machine.faults
 
 
 def test_vacuum_below_the_threshold_is_one_vacuum_lost_fault(closed_loop) -> None:
-    loop = closed_loop()
+    # The driver's own threshold above the controller's alarm (40 kPa): its own check acts first.
+    loop = closed_loop(vacuum_hold_threshold=60e3)
+    threshold = loop.core.config.vacuum_hold_threshold
     loop.enable()
     _hold_panel(loop)
     assert loop.core.status(loop.t).gripper.holding
-    loop.gripper.vacuum = 39e3
+    loop.sim.inject_vacuum_leak()  # equilibrium 20 kPa, time constant 75 ms
+    assert loop.run(0.5, lambda: loop.sim.gripper.vacuum < threshold - 100.0), "the leak lowers the vacuum"
     assert loop.run(0.011, lambda: loop.core.machine.state == DriverState.FAULT), "within one feedback period"
+    assert not loop.sim.gripper.vacuum_alarm, "the driver's threshold, not the controller's alarm"
     loop.run(0.3)
     assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.VACUUM_LOST, "gripper")]
     assert all(_suction(loop, f) == SuctionCommand.ON for _, f in _gripper_frames(loop)), "the fault keeps it ON"
+    assert loop.sim.gripper.suction_on
 
 
 def test_no_vacuum_fault_while_the_vacuum_builds_up(closed_loop) -> None:
     loop = closed_loop()
+    threshold = loop.core.config.vacuum_hold_threshold
     loop.enable()
-    if loop.gripper is None:
-        pytest.skip("the simulated controller has its own gripper")
-    loop.gripper.panel_present, loop.gripper.vacuum = True, 5e3
+    gripper = loop.sim.gripper
+    # A slow pump-down (a large cup): 40 kPa after 0.69 s, within vacuum_build_time (1 s).
+    gripper.p = replace(gripper.p, pump_down_tau=1.0)
+    gripper.panel_present = True
     loop.deliver(loop.core.request_suction(True, loop.t)[1])
-    loop.run(0.5)
+    building = []  # the vacuum the driver saw with the suction on and the panel present
+
+    def sample() -> bool:
+        if loop.core.gripper.suction_on and loop.core.gripper.panel_present:
+            building.append(loop.core.gripper.vacuum)
+        return False
+
+    loop.run(0.5, sample)
+    assert loop.core.machine.active and not loop.core.machine.faults
+    assert len(building) >= 50 and 0.0 < max(building) < threshold, "0.5 s of a vacuum still building up"
+    assert loop.run(0.5, lambda: loop.core.status(loop.t).gripper.holding), "the vacuum reaches the threshold"
     assert loop.core.machine.active
-    loop.gripper.vacuum = 60e3
-    loop.run(0.05)
-    loop.gripper.vacuum = 20e3
-    assert loop.run(0.05, lambda: loop.core.machine.state == DriverState.FAULT)
+    loop.sim.inject_vacuum_leak()
+    assert loop.run(0.1, lambda: loop.core.machine.state == DriverState.FAULT)
+    assert [f.key for f in loop.core.machine.faults] == [(FaultKind.VACUUM_LOST, "gripper")]
 
 
-def test_the_controllers_vacuum_alarm_is_a_fault(closed_loop) -> None:
-    loop = closed_loop()
+@pytest.mark.parametrize("path", ["alarm bit and EMCY", "alarm bit alone"])
+def test_the_controllers_vacuum_alarm_is_a_fault(closed_loop, path: str) -> None:
+    # The driver's own threshold below the leak's equilibrium (20 kPa): only the controller's alarm can act.
+    loop = closed_loop(vacuum_hold_threshold=10e3)
     loop.enable()
     _hold_panel(loop)
-    loop.gripper.alarm = True
-    assert loop.run(0.05, lambda: loop.core.machine.state == DriverState.FAULT)
+    if path == "alarm bit alone":
+        loop.lost_ids = {EMCY_ID}  # MC_Gripper's vacuum_alarm is enough without the EMCY VACUUM_LOW
+    loop.sim.inject_vacuum_leak()
+    assert loop.run(0.3, lambda: loop.core.machine.state == DriverState.FAULT)
+    assert loop.sim.gripper.vacuum_alarm and loop.core.gripper.vacuum > loop.core.config.vacuum_hold_threshold
     assert loop.core.machine.faults[0].key == (FaultKind.VACUUM_LOST, "gripper")
+    loop.run(0.3)
+    assert [f.key for f in loop.core.machine.faults] == [(FaultKind.VACUUM_LOST, "gripper")], "alarm and EMCY: one"
 
 
 def test_gripper_feedback_missing_is_one_fault(closed_loop) -> None:
     loop = closed_loop()
     loop.enable()
-    if loop.gripper is None:
-        pytest.skip("the simulated controller has its own gripper")
-    loop.gripper.silent = True
+    assert loop.core.status(loop.t).gripper.feedback_age < 0.02, "the controller reports its gripper"
+    loop.lost_ids = {GRIPPER_FEEDBACK_ID}  # MC_Gripper stops; the controller's heartbeat goes on
     loop.run(0.5)
     assert [(f.kind, f.source) for f in loop.core.machine.faults] == [(FaultKind.GRIPPER_FEEDBACK, "gripper")]
     result, _ = loop.core.request_suction(True, loop.t)
