@@ -49,6 +49,10 @@ planner:
         adjust:   {duration: 4.0, position_tolerance: 0.005, orientation_tolerance: 0.0087, timeout: 10.0}  # only with an angle adjustment
         align:    {duration: 4.0, position_tolerance: 0.005, orientation_tolerance: 0.0087, timeout: 10.0}
         dock:     {duration: 5.0, position_tolerance: 0.003, orientation_tolerance: 0.0087, timeout: 12.0}
+        # held at the mark, suction on, while the WBC's payload ramps from the panel mass to 0 (duration:
+        # the transfer time): the mount's clips take the load
+        transfer: {duration: 1.5, position_tolerance: 0.003, orientation_tolerance: 0.0087, timeout: 4.0}
+        # the release gate (see release.*) must say yes within timeout; then suction off, confirmed by the gripper
         release:  {duration: 1.5, position_tolerance: 0.003, orientation_tolerance: 0.0087, timeout: 4.0}
         retract:  {duration: 3.0, position_tolerance: 0.010, orientation_tolerance: 0.02,   timeout: 8.0}
     turn:
@@ -57,3 +61,9 @@ planner:
     walk:
       position_tolerance: 0.05   # [m]
       heading_tolerance: 0.0349  # [rad]
+      max_distance: 20.0         # [m] a walk_to goal farther than this is refused at once
+    health:
+      status_timeout: 0.25       # [s] driver_status / wbc_status older than this: the machine is not following
+      abort_timeout: 2.0         # [s] a goal paused this long (health lost) aborts, the panel held
+    release:
+      max_carried_fraction: 0.3  # [-] release only when the arm carries at most this fraction of the panel mass

@@ -130,15 +130,29 @@ class ArmMotionSegment:
 
 @dataclass(frozen=True)
 class Phase:
-    """One phase of an end-effector plan: its segment, suction, payload and acceptance."""
+    """One phase of an end-effector plan: its segment, suction, payload and acceptance.
+
+    The payload (the WBC's model of the mass on ee_link) is `payload_mass` throughout, or,
+    with `payload_mass_end`, ramps from it to that at the phase's end along a minimum-jerk
+    law (the transfer of the panel's weight to the mount: no step in the WBC's gravity load).
+    """
 
     name: str
     segment: PoseSegment | ArmMotionSegment
     suction_on: bool
-    payload_mass: float  # [kg]
+    payload_mass: float  # [kg] at the phase's start
     position_tolerance: float  # [m] at the phase's end
     orientation_tolerance: float  # [rad]
     timeout: float  # [s] from the phase's start
+    payload_mass_end: float | None = None  # [kg] at the phase's end (None: constant)
+
+    def payload_at(self, t: float) -> float:
+        if self.payload_mass_end is None:
+            return self.payload_mass
+        span = self.t1 - self.t0
+        s = 1.0 if span <= 0.0 else min(max((t - self.t0) / span, 0.0), 1.0)
+        blend = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        return self.payload_mass + (self.payload_mass_end - self.payload_mass) * blend
 
     @property
     def t0(self) -> float:
@@ -178,7 +192,7 @@ class EndEffectorPlan:
     def evaluate(self, t: float, trunk: TrunkState | None = None) -> EndEffectorState:
         phase = self.phase_at(t)
         p, r, v, w, a, alpha = phase.segment.evaluate(t)
-        return EndEffectorState(p, r, v, w, a, alpha, phase.suction_on, phase.payload_mass, phase.name)
+        return EndEffectorState(p, r, v, w, a, alpha, phase.suction_on, phase.payload_at(t), phase.name)
 
 
 class CarriedEndEffector:

@@ -5,7 +5,9 @@ ceiling (panel overhead, pressed upward: ee_link x up) and floor (laid face-up o
 floor: ee_link x down). The panel target is ee_link's pose at release. The phases, each
 rest-to-rest (so a phase boundary never steps a target):
 
-    pick      hold the start pose, suction on (the WBC carries the panel's mass from here)
+    pick      hold the start pose; the node requests suction on and holds the plan at the
+              phase's end until the gripper reports the panel held (the WBC carries the
+              panel's mass from here)
     lift      up by lift_height
     approach  to the approach standoff (approach_standoff before the target along its -x),
               turning the panel to the target orientation on the way
@@ -16,7 +18,11 @@ rest-to-rest (so a phase boundary never steps a target):
     align     close to the dock standoff with the orientation held on the target's, so the
               panel arrives square to the mark (the tolerance here is the fine one)
     dock      the slow final approach along the target's x onto the mark / surface
-    release   hold at the target, suction off
+    transfer  hold at the target, suction still on, while the WBC's payload ramps from the
+              panel mass to 0 over the phase's duration: the mount's clips take the load
+    release   hold at the target; the node's release gate must grant it (machine healthy,
+              ee_link at the mark as measured, the arm no longer carrying the panel), then
+              suction off, confirmed by the gripper before the retract
     retract   back along -x by retract_distance
 
 Each phase carries its position / orientation tolerance (checked at its end) and its
@@ -88,8 +94,8 @@ def build_installation_phases(
     config: TaskConfig,
     angle_adjustment: np.ndarray | None = None,
 ) -> EndEffectorPlan:
-    """The phases from the current ee_link pose to the released, retracted panel: seven,
-    or eight with an `angle_adjustment` (odom rotation vector [rad]) turned while walking
+    """The phases from the current ee_link pose to the released, retracted panel: eight,
+    or nine with an `angle_adjustment` (odom rotation vector [rad]) turned while walking
     at the approach standoff."""
     check_task_target(task, target_rotation)
     target_position = np.asarray(target_position, dtype=float)
@@ -103,24 +109,34 @@ def build_installation_phases(
     adjusting = bool(np.any(adjustment != 0.0))
     before_adjustment = pin.exp3(-adjustment) @ target_rotation
     waypoints = [
-        # name, end position, end rotation, suction, payload
-        ("pick", start_position, start_rotation, True, panel_mass),
-        ("lift", lift, start_rotation, True, panel_mass),
-        ("approach", approach, before_adjustment, True, panel_mass),
-        *([("adjust", approach, target_rotation, True, panel_mass)] if adjusting else []),
-        ("align", dock_start, target_rotation, True, panel_mass),
-        ("dock", target_position, target_rotation, True, panel_mass),
-        ("release", target_position, target_rotation, False, 0.0),
-        ("retract", retract, target_rotation, False, 0.0),
+        # name, end position, end rotation, suction, payload at the start, payload at the end
+        ("pick", start_position, start_rotation, True, panel_mass, None),
+        ("lift", lift, start_rotation, True, panel_mass, None),
+        ("approach", approach, before_adjustment, True, panel_mass, None),
+        *([("adjust", approach, target_rotation, True, panel_mass, None)] if adjusting else []),
+        ("align", dock_start, target_rotation, True, panel_mass, None),
+        ("dock", target_position, target_rotation, True, panel_mass, None),
+        ("transfer", target_position, target_rotation, True, panel_mass, 0.0),
+        ("release", target_position, target_rotation, False, 0.0, None),
+        ("retract", retract, target_rotation, False, 0.0, None),
     ]
     phases = []
     t = t0
     position, rotation = np.asarray(start_position, dtype=float), np.asarray(start_rotation, dtype=float)
-    for name, end_position, end_rotation, suction, payload in waypoints:
+    for name, end_position, end_rotation, suction, payload, payload_end in waypoints:
         spec = config.phases[name]
         segment = PoseSegment.rest_to_rest(t, spec.duration, position, rotation, end_position, end_rotation)
         phases.append(
-            Phase(name, segment, suction, payload, spec.position_tolerance, spec.orientation_tolerance, spec.timeout)
+            Phase(
+                name,
+                segment,
+                suction,
+                payload,
+                spec.position_tolerance,
+                spec.orientation_tolerance,
+                spec.timeout,
+                payload_end,
+            )
         )
         t += spec.duration
         position, rotation = np.asarray(end_position, dtype=float), np.asarray(end_rotation, dtype=float)

@@ -135,10 +135,13 @@ class MotionPlanner:
     def _finish(self, plan: WholeBodyPlan, start: PlanStart, keep_samples: bool) -> PlannedMotion:
         return PlannedMotion(plan, self.validate(plan, start.arm_joint_positions, keep_samples))
 
-    def plan_stand(self, start: PlanStart) -> WholeBodyPlan:
-        """Hold the start state (at rest) with every foot in stance."""
+    def plan_stand(self, start: PlanStart, payload_mass: float = 0.0) -> WholeBodyPlan:
+        """Hold the start state (at rest) with every foot in stance, carrying `payload_mass`
+        [kg] on ee_link (a panel still held after an ended installation)."""
         trunk = plan_trunk_stop(start.trunk, start.t, 1e-3)
-        return WholeBodyPlan("stand", self._locomotion(trunk, start), self._carried(start.arm_joint_positions))
+        return WholeBodyPlan(
+            "stand", self._locomotion(trunk, start), self._carried(start.arm_joint_positions, payload_mass)
+        )
 
     def plan_walk_to(
         self, start: PlanStart, goal_xy: np.ndarray, goal_yaw: float, keep_samples: bool = False
@@ -147,6 +150,7 @@ class MotionPlanner:
         turning by the shortest way, and stand up to the standing height, level."""
         if not all(math.isfinite(v) for v in (*goal_xy, goal_yaw)):
             raise InfeasibleGoalError(f"walk goal ({goal_xy}, {goal_yaw}) is not finite")
+        check_walk_distance(start.trunk.position[:2], goal_xy, self.config.walk.max_distance)
         delta_yaw = math.remainder(goal_yaw - start.trunk.yaw, 2.0 * math.pi)
         trunk = plan_trunk_to_pose(
             start.trunk,
@@ -194,9 +198,12 @@ class MotionPlanner:
         plan = WholeBodyPlan("velocity", self._locomotion(trunk, start), self._carried(start.arm_joint_positions))
         return self._finish(plan, start, keep_samples)
 
-    def plan_stop(self, plan: WholeBodyPlan, t: float, arm_q: np.ndarray) -> WholeBodyPlan:
+    def plan_stop(
+        self, plan: WholeBodyPlan, t: float, arm_q: np.ndarray, payload_mass: float | None = None
+    ) -> WholeBodyPlan:
         """Bring a running plan to rest from its state at t in `stop_time` without a step:
-        the trunk and a world-held end-effector decelerate, swings in progress land."""
+        the trunk and a world-held end-effector decelerate, swings in progress land. The
+        payload stays the plan's at t unless `payload_mass` [kg] says what ee_link carries."""
         start = self.start_from(plan, t, arm_q)
         stop_time = self.config.stop_time
         trunk = plan_trunk_stop(start.trunk, t, stop_time)
@@ -204,7 +211,8 @@ class MotionPlanner:
         if isinstance(plan.end_effector, EndEffectorPlan):
             ee = plan.end_effector.evaluate(t)
             segment = PoseSegment.stop(t, stop_time, ee)
-            phase = Phase("stop", segment, ee.suction_on, ee.payload_mass, math.inf, math.inf, math.inf)
+            payload = ee.payload_mass if payload_mass is None else payload_mass
+            phase = Phase("stop", segment, ee.suction_on, payload, math.inf, math.inf, math.inf)
             end_effector: EndEffectorPlan | CarriedEndEffector = EndEffectorPlan([phase])
         else:
             end_effector = plan.end_effector
@@ -377,6 +385,16 @@ class MotionPlanner:
         except ModelError:
             return None
         return self.model.solve_arm_ik(trunk_p, trunk_r, position, rotation, q)
+
+
+def check_walk_distance(start_xy: np.ndarray, goal_xy: np.ndarray, max_distance: float) -> None:
+    """Refuse a walk_to goal farther than `max_distance` [m] (its plan would take minutes to
+    build and validate; the operator sends waypoints instead)."""
+    distance = float(np.linalg.norm(np.asarray(goal_xy, dtype=float) - np.asarray(start_xy, dtype=float)))
+    if not distance <= max_distance:
+        raise InfeasibleGoalError(
+            f"walk goal {distance:.1f} m away: beyond walk.max_distance {max_distance:.1f} m; send nearer waypoints"
+        )
 
 
 def sample_error(sample: PlanSample, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:

@@ -76,12 +76,13 @@ def _default_phases() -> dict[str, PhaseConfig]:
         "adjust": PhaseConfig(4.0, 0.005, 0.0087, 10.0),
         "align": PhaseConfig(4.0, 0.005, 0.0087, 10.0),
         "dock": PhaseConfig(5.0, 0.003, 0.0087, 12.0),
+        "transfer": PhaseConfig(1.5, 0.003, 0.0087, 4.0),
         "release": PhaseConfig(1.5, 0.003, 0.0087, 4.0),
         "retract": PhaseConfig(3.0, 0.010, 0.02, 8.0),
     }
 
 
-PHASE_NAMES = ("pick", "lift", "approach", "adjust", "align", "dock", "release", "retract")
+PHASE_NAMES = ("pick", "lift", "approach", "adjust", "align", "dock", "transfer", "release", "retract")
 INSTALL_PHASES = tuple(n for n in PHASE_NAMES if n != "adjust")  # a goal without an angle adjustment
 
 
@@ -104,6 +105,22 @@ class TurnConfig:
 class WalkConfig:
     position_tolerance: float = 0.05  # [m]
     heading_tolerance: float = 0.0349  # [rad] 2 deg
+    max_distance: float = 20.0  # [m] a walk_to farther than this is refused at once
+
+
+@dataclass(frozen=True)
+class HealthConfig:
+    """Goal supervision: the machine follows only while both status topics are fresh and OK."""
+
+    status_timeout: float = 0.25  # [s] driver_status / wbc_status older than this: the machine is not following
+    abort_timeout: float = 2.0  # [s] a goal paused this long for lost health aborts (the panel held)
+
+
+@dataclass(frozen=True)
+class ReleaseConfig:
+    """The release gate: suction off only when the mount carries the panel."""
+
+    max_carried_fraction: float = 0.3  # [-] of the panel mass the arm may still carry at release
 
 
 @dataclass(frozen=True)
@@ -119,6 +136,8 @@ class PlannerConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     turn: TurnConfig = field(default_factory=TurnConfig)
     walk: WalkConfig = field(default_factory=WalkConfig)
+    health: HealthConfig = field(default_factory=HealthConfig)
+    release: ReleaseConfig = field(default_factory=ReleaseConfig)
 
     def __post_init__(self) -> None:
         validate_planner_config(self)
@@ -161,6 +180,13 @@ def validate_planner_config(config: PlannerConfig) -> None:
             positive(f"task.phases.{name}.{key}", getattr(phase, key))
         if phase.timeout < phase.duration:
             raise PlannerConfigError(f"task.phases.{name}.timeout must be >= its duration")
+    positive("walk.max_distance", config.walk.max_distance)
+    positive("health.status_timeout", config.health.status_timeout)
+    positive("health.abort_timeout", config.health.abort_timeout)
+    if not 0.0 <= config.release.max_carried_fraction < 1.0:
+        raise PlannerConfigError(
+            f"release.max_carried_fraction must be in [0, 1), got {config.release.max_carried_fraction}"
+        )
     if not config.task.dock_standoff < config.task.approach_standoff:
         raise PlannerConfigError("task.dock_standoff must be smaller than task.approach_standoff")
 

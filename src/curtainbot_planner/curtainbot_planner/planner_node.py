@@ -9,6 +9,13 @@ ends there, before anything moves, with the reason in the result's message ("...
 rejected: ...") and on `diagnostics`. Cancel, stale state and phase timeouts replace the running plan by a
 smooth stop planned from its current state, so the targets never step. Without a fresh
 base_state the node holds: it starts nothing and keeps publishing the plan's rest state.
+
+Supervision (the ROS-free cores `machine_health`, `goal_supervision`, `release_gate`): the
+plan clock runs only while the machine follows (driver_status ENABLED and active without a
+fault, wbc_status CONTROLLING, both fresh); otherwise the plan pauses, its targets frozen at
+rest, and the goal aborts after health.abort_timeout with the panel held. The gripper is the
+driver's: the node calls its `suction` service (on at pick, off only when the release gate
+grants it) and waits for driver_status.gripper to confirm.
 """
 
 from __future__ import annotations
@@ -29,15 +36,20 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
-from curtainbot_msgs.msg import EndEffectorTarget, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_planner import conversions
 from curtainbot_planner.exceptions import PlannerError
+from curtainbot_planner.goal_supervision import HealthSupervisor, InstallationSupervisor, PhaseMeasurement
 from curtainbot_planner.installation_task import TaskType
+from curtainbot_planner.machine_health import DriverReport, GripperReport, WbcReport, machine_problem
 from curtainbot_planner.motion_planner import MotionPlanner, PlannedMotion
+from curtainbot_planner.payload_estimate import carried_payload_mass
 from curtainbot_planner.planner_config import (
     PlannerConfig,
     flatten_planner_config,
@@ -48,6 +60,8 @@ from curtainbot_planner.rotations import angle_between, yaw_of
 from curtainbot_planner.target_sampling import WholeBodyPlan
 
 CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
+PLANNING_POLL_PERIOD = 0.05  # [s] a goal being planned checks for cancel and shutdown this often
+ACTION_TYPES = {"turn_in_place": TurnInPlace, "walk_to": WalkTo, "install_panel": InstallPanel}
 
 
 @dataclass
@@ -63,8 +77,10 @@ class ActiveGoal:
     request: object
     abort_reason: str = ""
     stopping: bool = False
-    next_phase: int = 0  # installation: the first phase not yet confirmed within tolerance
     walking: bool = False
+    install: InstallationSupervisor | None = None  # installation: phases, gripper, release gate
+    held: bool = False  # ended while the machine was not following: the plan stays frozen
+    last_refusal: str = ""  # the release gate's refusal last reported
 
 
 class PlannerNode(Node):
@@ -89,6 +105,13 @@ class PlannerNode(Node):
         self._base: Stamped | None = None
         self._arm: Stamped | None = None
         self._wbc: Stamped | None = None
+        self._wbc_report: WbcReport | None = None
+        self._driver: DriverReport | None = None
+        self._effort: Stamped | None = None  # arm_1..manip_3 efforts [N m]
+        self._health = HealthSupervisor(self.config.health.abort_timeout)
+        self._frozen = False  # a plan held after the machine stopped following (no goal)
+        self._last_tick: float | None = None
+        self._planning: threading.Thread | None = None
         self._last_command_time = -math.inf
         self._last_event = "waiting for base_state"
         self._level = DiagnosticStatus.WARN
@@ -101,6 +124,14 @@ class PlannerNode(Node):
         self.create_subscription(Odometry, "base_state", self.base_state_callback, 10, callback_group=inputs)
         self.create_subscription(JointState, "joint_states", self.joint_states_callback, 10, callback_group=inputs)
         self.create_subscription(WbcStatus, "wbc_status", self.wbc_status_callback, 10, callback_group=inputs)
+        self.create_subscription(
+            DriverStatus,
+            "driver_status",
+            self.driver_status_callback,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
+            callback_group=inputs,
+        )
+        self.suction_client = self.create_client(SetBool, "suction", callback_group=ReentrantCallbackGroup())
         self.create_subscription(
             Twist, "cmd_vel", self.cmd_vel_callback, 10, callback_group=MutuallyExclusiveCallbackGroup()
         )
@@ -166,10 +197,32 @@ class PlannerNode(Node):
         if not np.all(np.isfinite(values)):
             self._report(DiagnosticStatus.WARN, "joint_states rejected: non-finite arm positions")
             return
-        self._arm = Stamped(values, message.header.stamp.sec + message.header.stamp.nanosec * 1e-9)
+        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        self._arm = Stamped(values, stamp)
+        if len(message.effort) == len(message.name):
+            effort = np.array([message.effort[index[n]] for n in names])
+            if np.all(np.isfinite(effort)):
+                self._effort = Stamped(effort, stamp)
 
     def wbc_status_callback(self, message: WbcStatus) -> None:
-        self._wbc = Stamped(float(message.support_margin), self.now())
+        now = self.now()
+        self._wbc = Stamped(float(message.support_margin), now)
+        self._wbc_report = WbcReport(int(message.mode), now)
+
+    def driver_status_callback(self, message: DriverStatus) -> None:
+        g = message.gripper
+        gripper = GripperReport(bool(g.suction_on), bool(g.holding), bool(g.panel_present), float(g.vacuum))
+        faults = tuple((int(f.kind), str(f.source)) for f in message.faults)
+        self._driver = DriverReport(int(message.state), bool(message.active), faults, gripper, self.now())
+
+    def _machine_problem(self, now: float) -> str:
+        return machine_problem(self._driver, self._wbc_report, now, self.config.health.status_timeout)
+
+    def _gripper(self, now: float) -> GripperReport | None:
+        driver = self._driver
+        if driver is None or now - driver.received > self.config.health.status_timeout:
+            return None
+        return driver.gripper
 
     def _arm_joints(self) -> np.ndarray:
         return self._arm.value if self._fresh(self._arm) else self.planner.model.carry_joint_positions
@@ -203,22 +256,72 @@ class PlannerNode(Node):
                 start = self.planner.standing_start(0.0, position[0], position[1], yaw_of(rotation), self._arm_joints())
                 self._plan, self._offset = self.planner.plan_stand(start), now
                 self._report(DiagnosticStatus.OK, "holding the measured pose")
+            dt = 0.0 if self._last_tick is None else max(now - self._last_tick, 0.0)
+            self._last_tick = now
+            frozen = self._supervise_health(now, dt)
             t = now - self._offset
-            moving = self._plan.kind not in ("stand", "stop") and not self._plan.ended(t)
-            if moving and not self._fresh(self._base):
-                self._stop(t, "base_state is stale: stopping smoothly and holding")
-            elif moving and self._goal is not None and self._goal.kind == "install" and not self._goal.stopping:
-                self._monitor_phases(self._goal, t)
-                t = now - self._offset
+            if not frozen:
+                moving = self._plan.kind not in ("stand", "stop") and not self._plan.ended(t)
+                if moving and not self._fresh(self._base):
+                    self._stop(t, "base_state is stale: stopping smoothly and holding")
+                elif moving and self._goal is not None and self._goal.install is not None and not self._goal.stopping:
+                    self._monitor_phases(self._goal, t, now)
+                    t = now - self._offset
             sample = self._plan.sample(t)
+            if frozen:
+                sample = sample.at_rest()
         stamp = clock_now.to_msg()  # the sample's own time
         self.trunk_publisher.publish(conversions.trunk_target_message(sample, stamp))
         self.ee_publisher.publish(conversions.end_effector_target_message(sample, stamp))
         self.feet_publisher.publish(conversions.swing_foot_targets_message(sample, stamp, self.leg_names))
 
-    def _stop(self, t: float, reason: str) -> None:
+    def _supervise_health(self, now: float, dt: float) -> bool:
+        """Pause the plan while the machine is not following (True: the targets are frozen).
+
+        Supervised: a goal (also while it stops) and any moving plan (cmd_vel). Health lost
+        for health.abort_timeout ends the goal with the plan frozen where it stopped; it
+        stays frozen until the machine follows again (an operator's enable of the driver),
+        then a smooth stop from that state brings it to rest.
+        """
+        goal = self._goal
+        moving = self._plan.kind != "stand" and not self._plan.ended(now - self._offset)
+        if goal is None and not moving and not self._frozen:
+            self._health = HealthSupervisor(self.config.health.abort_timeout)
+            return False
+        problem = self._machine_problem(now)
+        if goal is None and self._frozen:
+            if problem:
+                self._offset += dt
+                return True
+            self._frozen = False
+            self._plan = self.planner.plan_stop(self._plan, now - self._offset, self._arm_joints())
+            self._report(DiagnosticStatus.OK, "the machine follows again: bringing the held plan to rest smoothly")
+            return False
+        if goal is not None and goal.held:
+            self._offset += dt
+            return True
+        step = self._health.update(now, problem)
+        what = f"{goal.kind} goal" if goal is not None else f"{self._plan.kind} plan"
+        if step.lost:
+            self._report(DiagnosticStatus.WARN, f"{what} paused: the machine is not following ({step.lost})")
+        if step.regained:
+            self._report(DiagnosticStatus.OK, f"{what} resumed: the machine follows again")
+        if not step.paused:
+            return False
+        self._offset += dt
+        if step.abort:
+            if goal is not None:
+                goal.held = True
+                goal.stopping = True
+                goal.abort_reason = goal.abort_reason or step.abort
+            else:
+                self._frozen = True
+            self._report(DiagnosticStatus.WARN, step.abort)
+        return True
+
+    def _stop(self, t: float, reason: str, payload_mass: float | None = None) -> None:
         """Replace the running plan by a smooth stop from its state at plan time t."""
-        self._plan = self.planner.plan_stop(self._plan, t, self._arm_joints())
+        self._plan = self.planner.plan_stop(self._plan, t, self._arm_joints(), payload_mass)
         if self._goal is not None and not self._goal.stopping:
             self._goal.stopping = True
             self._goal.abort_reason = self._goal.abort_reason or reason
@@ -232,6 +335,8 @@ class PlannerNode(Node):
                 "goal": "none" if self._goal is None else self._goal.kind,
                 "base_state_fresh": self._fresh(self._base),
                 "joint_states_fresh": self._fresh(self._arm),
+                "machine": self._machine_problem(self.now()) or "following",
+                "paused": self._health.lost_since is not None or self._frozen,
                 "rate_hz": self.config.rate,
             }
         message = DiagnosticArray()
@@ -247,13 +352,19 @@ class PlannerNode(Node):
             self._report(DiagnosticStatus.WARN, f"cmd_vel rejected: {error}")
             return
         with self._lock:
-            if self._goal is not None or self._reserved or self._plan is None:
+            if self._goal is not None or self._reserved or self._plan is None or self._frozen:
                 self.get_logger().warning(
                     "cmd_vel ignored: an action goal is running or no state yet", throttle_duration_sec=2.0
                 )
                 return
             if not self._fresh(self._base):
                 self.get_logger().warning("cmd_vel ignored: base_state is stale", throttle_duration_sec=2.0)
+                return
+            problem = self._machine_problem(self.now())
+            if problem:
+                self.get_logger().warning(
+                    f"cmd_vel ignored: the machine is not following ({problem})", throttle_duration_sec=2.0
+                )
                 return
             if self.now() - self._last_command_time < CMD_VEL_REPLAN_PERIOD:
                 return
@@ -277,8 +388,20 @@ class PlannerNode(Node):
             if self._plan is None or not self._fresh(self._base):
                 self._report(DiagnosticStatus.WARN, f"{action} goal rejected: no fresh base_state")
                 return GoalResponse.REJECT
+            if self._frozen:
+                self._report(
+                    DiagnosticStatus.WARN, f"{action} goal rejected: the plan is held until the machine follows again"
+                )
+                return GoalResponse.REJECT
             if self._plan.kind != "stand" and not self._plan.ended(self._plan_time()):
                 self._report(DiagnosticStatus.WARN, f"{action} goal rejected: the robot is moving (cmd_vel)")
+                return GoalResponse.REJECT
+            if self._planning is not None and self._planning.is_alive():
+                self._report(DiagnosticStatus.WARN, f"{action} goal rejected: a cancelled goal is still being planned")
+                return GoalResponse.REJECT
+            problem = self._machine_problem(self.now())
+            if problem:
+                self._report(DiagnosticStatus.WARN, f"{action} goal rejected: the machine is not following ({problem})")
                 return GoalResponse.REJECT
             self._reserved = True
             sample = self._plan.sample(self._plan_time())
@@ -321,38 +444,77 @@ class PlannerNode(Node):
     def cancel_callback(self, goal_handle) -> CancelResponse:
         return CancelResponse.ACCEPT
 
+    def _planned(self, goal_handle, goal: ActiveGoal, sample) -> str:
+        """Plan the goal in a daemon thread (the robot keeps holding meanwhile) and wait for
+        it, answering a cancel or a shutdown within PLANNING_POLL_PERIOD; "" when planned,
+        else the reason it was not ("cancelled" on a cancel)."""
+        action = goal.kind
+        outcome: dict = {}
+
+        def plan() -> None:
+            try:
+                start = self.planner.standing_start(
+                    0.0,
+                    sample.trunk.position[0],
+                    sample.trunk.position[1],
+                    sample.trunk.yaw,
+                    self._arm_joints(),
+                    z=sample.trunk.position[2],
+                )
+                outcome["motion"] = self._plan_goal(action, goal.request, start)
+            except (PlannerError, ValueError) as error:
+                outcome["error"] = f"{action} goal rejected: {error}"
+            except Exception as error:  # reported in the result, never lost in a thread
+                outcome["error"] = f"{action} goal failed in planning: {type(error).__name__}: {error}"
+
+        thread = threading.Thread(target=plan, name=f"plan_{action}", daemon=True)
+        self._planning = thread
+        thread.start()
+        while thread.is_alive():
+            thread.join(PLANNING_POLL_PERIOD)
+            if goal_handle.is_cancel_requested or not rclpy.ok(context=self.context):
+                return "cancelled"
+        if "error" in outcome:
+            return outcome["error"]
+        goal.motion, goal.kind = outcome["motion"]
+        return ""
+
     def execute_callback(self, goal_handle):
         """Plan the accepted goal (the robot keeps holding meanwhile), then run it."""
         with self._lock:
             goal, sample, self._pending = self._pending, self._pending_start, None
         action = goal.kind
-        try:
-            start = self.planner.standing_start(
-                0.0,
-                sample.trunk.position[0],
-                sample.trunk.position[1],
-                sample.trunk.yaw,
-                self._arm_joints(),
-                z=sample.trunk.position[2],
-            )
-            goal.motion, goal.kind = self._plan_goal(action, goal.request, start)
-        except (PlannerError, ValueError) as error:
+        reason = self._planned(goal_handle, goal, sample)
+        if reason:
             with self._lock:
                 self._reserved = False
-            reason = f"{action} goal rejected: {error}"
-            self._report(DiagnosticStatus.WARN, reason)
-            goal_handle.abort()
-            result = {"turn_in_place": TurnInPlace, "walk_to": WalkTo, "install_panel": InstallPanel}[action].Result()
-            result.success, result.message = False, reason
+            result = ACTION_TYPES[action].Result()
+            result.success = False
+            if reason == "cancelled":
+                result.message = "cancelled while planning: nothing moved"
+                self._report(DiagnosticStatus.OK, f"{action} goal {result.message}")
+                goal_handle.canceled()
+            else:
+                result.message = reason
+                self._report(DiagnosticStatus.WARN, reason)
+                goal_handle.abort()
             return result
         self._report(
             DiagnosticStatus.OK,
             f"{action} goal planned: {goal.motion.plan.t_end:.1f} s, "
             f"min stability margin {goal.motion.report.min_stability_margin:.3f} m",
         )
+        if goal.kind == "install":
+            goal.install = InstallationSupervisor(
+                goal.motion.plan.end_effector.phases,
+                goal.walking,
+                float(goal.request.panel_mass),
+                self.config.release.max_carried_fraction,
+            )
         with self._lock:
             self._goal, self._reserved = goal, False
             self._plan, self._offset = goal.motion.plan, self.now()
+            self._health = HealthSupervisor(self.config.health.abort_timeout)
         start_base = self._base.value[0].copy()
         start_yaw = yaw_of(self._base.value[1])
         measured_turn, last_yaw, drift = 0.0, start_yaw, 0.0
@@ -368,6 +530,11 @@ class PlannerNode(Node):
                         goal.abort_reason = "cancelled"
                     plan = self._plan
                     sample = plan.sample(t)
+                    errors = (
+                        self._ee_errors(sample.end_effector.position, sample.end_effector.rotation)
+                        if goal.kind == "install"
+                        else (math.inf, math.inf)
+                    )
                 if self._fresh(self._base):
                     position, rotation = self._base.value
                     yaw = yaw_of(rotation)
@@ -377,7 +544,6 @@ class PlannerNode(Node):
                 margin = self._wbc.value if self._fresh(self._wbc) else goal.motion.report.min_stability_margin
                 progress = plan.progress(t) if not goal.stopping else 1.0
                 if goal.kind == "install":
-                    errors = self._ee_errors(sample.end_effector.position, sample.end_effector.rotation)
                     phase = sample.end_effector.phase
                     if phase == "release" and errors[0] < math.inf:
                         release_errors = errors
@@ -401,15 +567,19 @@ class PlannerNode(Node):
                     )
                     feedback = WalkTo.Feedback(distance_remaining=remaining, progress=progress, stability_margin=margin)
                 goal_handle.publish_feedback(feedback)
-                if plan.ended(t) and (self._fresh(self._base) or goal.stopping):
+                if goal.held or (plan.ended(t) and (self._fresh(self._base) or goal.stopping)):
                     break
             return self._finish(goal_handle, goal, measured_turn, drift, release_errors)
         finally:
             with self._lock:
                 self._goal = None
-                if self._plan is not None and self._plan.kind != "stand":
-                    start = self.planner.start_from(self._plan, self._plan_time(), self._arm_joints())
-                    self._plan = self.planner.plan_stand(start)
+                if goal.held:
+                    self._frozen = True  # frozen until the machine follows again
+                elif self._plan is not None and self._plan.kind != "stand":
+                    t = self._plan_time()
+                    payload = self._plan.sample(t).end_effector.payload_mass  # a panel still held stays modelled
+                    start = self.planner.start_from(self._plan, t, self._arm_joints())
+                    self._plan = self.planner.plan_stand(start, payload)
 
     def _ee_errors(self, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:
         measured = self._measured_ee()
@@ -417,38 +587,61 @@ class PlannerNode(Node):
             return math.inf, math.inf
         return float(np.linalg.norm(measured[0] - position)), angle_between(measured[1], rotation)
 
-    def _monitor_phases(self, goal: ActiveGoal, t: float) -> None:
-        """Each installation phase must end within its tolerance before its timeout.
+    def _monitor_phases(self, goal: ActiveGoal, t: float, now: float) -> None:
+        """Step the installation's supervisor with this tick's measurements (the core decides;
+        here: measure, call the driver's suction service, hold the plan clock, stop)."""
+        supervisor = goal.install
+        phase = supervisor.phase
+        if phase is None:
+            return
+        sample = self._plan.sample(t)
+        carried = None
+        if phase.name == "release" and self._fresh(self._effort) and self._fresh(self._base) and self._fresh(self._arm):
+            try:
+                carried = carried_payload_mass(
+                    self.planner.model, self._base.value[1], self._arm.value, self._effort.value
+                )
+            except ValueError:
+                carried = None
+        measured = PhaseMeasurement(
+            self._ee_errors(*phase.end_pose()),
+            self._ee_errors(sample.end_effector.position, sample.end_effector.rotation),
+            self._gripper(now),
+            carried,
+            self._machine_problem(now),
+        )
+        step = supervisor.step(t, measured)
+        if step.request_suction is not None:
+            self._request_suction(goal, step.request_suction)
+        if step.refusal and step.refusal != goal.last_refusal:
+            self._report(DiagnosticStatus.WARN, f"release waiting: {step.refusal}")
+        goal.last_refusal = step.refusal
+        if step.stop:
+            held = float(goal.request.panel_mass) if supervisor.suction_requested is not False else 0.0
+            if carried is not None:
+                held = min(max(carried, 0.0), held)  # the WBC models what the arm really carries
+            self._stop(t, step.stop, held if phase.name in ("transfer", "release") else None)
+        elif step.hold_at is not None:
+            self._offset += t - step.hold_at  # hold the plan at this instant (every target at rest there)
 
-        At a phase's end the measured ee_link pose is compared with the phase's end pose.
-        Standing, the plan clock waits there (every target is at rest at a phase boundary,
-        so waiting steps nothing) until the tolerance is met; walking, the trunk cannot wait,
-        so the tracking error to the running target is checked instead. Past the timeout the
-        task stops smoothly with the phase's name and error.
-        """
-        phases = goal.motion.plan.end_effector.phases
-        if goal.next_phase >= len(phases):
+    def _request_suction(self, goal: ActiveGoal, on: bool) -> None:
+        """Ask the driver to switch the suction; its answer goes to the goal's supervisor."""
+        what = "suction on" if on else "suction off (release)"
+        if not self.suction_client.service_is_ready():
+            goal.install.suction_answer(False, "the driver's suction service is not available")
             return
-        phase = phases[goal.next_phase]
-        if t < phase.t1:
-            return
-        if goal.walking:
-            sample = self._plan.sample(t)
-            errors = self._ee_errors(sample.end_effector.position, sample.end_effector.rotation)
-        else:
-            errors = self._ee_errors(*phase.end_pose())
-        if errors[0] <= phase.position_tolerance and errors[1] <= phase.orientation_tolerance:
-            goal.next_phase += 1
-            return
-        if t - phase.t0 >= phase.timeout:
-            error = (
-                "no ee_link measurement"
-                if errors[0] == math.inf
-                else (f"ee_link {errors[0] * 1000:.1f} mm, {math.degrees(errors[1]):.2f} deg from its target")
-            )
-            self._stop(t, f"phase {phase.name!r} timed out after {phase.timeout:.1f} s: {error}")
-        elif not goal.walking:
-            self._offset += t - phase.t1  # hold the plan at the phase's end
+        self._report(DiagnosticStatus.OK, f"requesting {what}")
+        future = self.suction_client.call_async(SetBool.Request(data=on))
+
+        def answered(done) -> None:
+            response = done.result()
+            with self._lock:
+                if response is None:
+                    goal.install.suction_answer(False, "no answer from the suction service")
+                else:
+                    goal.install.suction_answer(bool(response.success), str(response.message))
+
+        future.add_done_callback(answered)
 
     def _finish(self, goal_handle, goal: ActiveGoal, measured_turn: float, drift: float, release_errors):
         action_type = {"turn": TurnInPlace, "walk": WalkTo, "install": InstallPanel}[goal.kind]
@@ -477,6 +670,7 @@ class PlannerNode(Node):
         else:
             result.final_position_error, result.final_orientation_error = (float(x) for x in release_errors)
             dock = next(p for p in goal.motion.plan.end_effector.phases if p.name == "dock")
+            release_errors = goal.install.phase_errors.get("release", release_errors)
             ok = (
                 result.final_position_error <= dock.position_tolerance
                 and result.final_orientation_error <= dock.orientation_tolerance

@@ -8,6 +8,7 @@ sampling instants at the planner's rate (default 100 Hz).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -28,6 +29,26 @@ class PlanSample:
     @property
     def stance_count(self) -> int:
         return sum(1 for f in self.feet if f.in_contact)
+
+    def at_rest(self) -> PlanSample:
+        """The same poses with every velocity and acceleration zero: the targets frozen
+        while the machine is not following (no feed-forward pulls a held machine on)."""
+        zero = np.zeros(3)
+        rates = np.zeros((3, 3))
+        trunk = dataclasses.replace(
+            self.trunk,
+            velocity=zero,
+            angular_velocity=zero,
+            acceleration=zero,
+            angular_acceleration=zero,
+            planar_rates=np.vstack([self.trunk.planar_rates[0], rates[1:]]),
+            posture_rates=np.vstack([self.trunk.posture_rates[0], rates[1:]]),
+        )
+        feet = [dataclasses.replace(f, velocity=zero, acceleration=zero) for f in self.feet]
+        end_effector = dataclasses.replace(
+            self.end_effector, velocity=zero, angular_velocity=zero, acceleration=zero, angular_acceleration=zero
+        )
+        return PlanSample(self.t, trunk, feet, end_effector)
 
 
 class WholeBodyPlan:

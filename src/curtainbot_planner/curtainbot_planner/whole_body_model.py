@@ -233,6 +233,14 @@ class WholeBodyModel:
         model, data = self._model(payload_mass)
         return np.array(pin.centerOfMass(model, data, self.configuration(trunk_position, trunk_rotation, leg_q, arm_q)))
 
+    def arm_gravity_torques(self, trunk_rotation: np.ndarray, arm_q: np.ndarray, payload_mass: float) -> np.ndarray:
+        """Static torques [N m] of arm_1..manip_3 that hold the arm at `arm_q` on a trunk of
+        orientation `trunk_rotation` against gravity, a panel of `payload_mass` [kg] on
+        ee_link (Pinocchio's generalized gravity; the legs do not load the arm's joints)."""
+        model, data = self._model(payload_mass)
+        q = self.configuration(np.zeros(3), trunk_rotation, np.zeros((6, 3)), arm_q)
+        return np.array(pin.computeGeneralizedGravity(model, data, q))[self.arm_index_v]
+
     def ee_motion_in_world(
         self,
         trunk_position: np.ndarray,

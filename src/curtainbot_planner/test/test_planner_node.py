@@ -1,8 +1,13 @@
 """The planner node over real DDS on localhost: accept, feedback, result, reject with the
-reason, one goal at a time, cancel with a smooth stop, hold without state.
+reason, one goal at a time, cancel with a smooth stop (also while planning), hold without
+state, pause and abort when the machine stops following, the gripper and the release gate.
 
 A stand-in for the WBC and the machine echoes the planned trunk pose on base_state and the
-arm joints that realize end_effector_target (the planner's own arm IK) on joint_states.
+arm joints that realize end_effector_target (the planner's own arm IK) on joint_states, with
+the arm's static efforts for the mass it carries; it publishes driver_status (ENABLED,
+active, the gripper) and wbc_status (CONTROLLING) and serves the driver's `suction` service.
+Its mount takes the panel's load as the WBC's payload ramps down in `transfer` (mount=False:
+no mount, the arm keeps carrying the panel while the suction is on).
 """
 
 from __future__ import annotations
@@ -23,9 +28,10 @@ from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
-from curtainbot_msgs.msg import EndEffectorTarget, TrunkTarget
+from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, TrunkTarget, WbcStatus
 from curtainbot_planner.conversions import pose_from_message, pose_message
 from curtainbot_planner.planner_config import planner_config_from_dict, unflatten_parameters
 from curtainbot_planner.rotations import angle_between, rotation_from_rpy
@@ -39,11 +45,16 @@ FAST = {  # a quicker gait and shorter phases, so that each goal takes seconds
     "trunk.posture_time": 1.0,
     "stop_time": 1.0,
     "state_timeout": 4.0,  # two cores shared with other test runs: allow the echo to lag
+    "health.status_timeout": 1.0,  # the same for the stand-in's status topics
+    "health.abort_timeout": 2.0,
     **{
         f"task.phases.{name}.duration": 1.0
-        for name in ("pick", "lift", "approach", "adjust", "align", "release", "retract")  # dock keeps its slow 5 s
+        for name in ("pick", "lift", "approach", "adjust", "align", "transfer", "release", "retract")  # dock: 5 s
     },
 }
+
+
+STARTUP = 30.0  # [s] the planner process's start (imports, model, seed table) on a loaded 2-core machine
 
 
 class Machine:
@@ -56,8 +67,17 @@ class Machine:
         self.diagnostics: list[str] = []
         self.arm_q = model.carry_joint_positions.copy()
         self.trunk = None
+        self.wbc_mode = WbcStatus.MODE_CONTROLLING
+        self.mount = True  # the mount takes the load that the WBC's payload no longer models
+        self.suction = False
+        self.suction_calls: list[bool] = []
+        self.panel_mass = 0.0
+        self.payload = 0.0  # [kg] the latest ee target's payload model
         self.base_publisher = node.create_publisher(Odometry, "base_state", 10)
         self.joint_publisher = node.create_publisher(JointState, "joint_states", 10)
+        self.driver_publisher = node.create_publisher(DriverStatus, "driver_status", 1)
+        self.wbc_publisher = node.create_publisher(WbcStatus, "wbc_status", 10)
+        node.create_service(SetBool, "suction", self.suction_callback)
         node.create_subscription(TrunkTarget, "trunk_target", self.trunk_callback, 10)
         node.create_subscription(EndEffectorTarget, "end_effector_target", self.ee_callback, 10)
         node.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, 10)
@@ -71,6 +91,8 @@ class Machine:
         if self.trunk is None:
             return
         self.ee_targets.append(message)
+        self.payload = message.payload_mass
+        self.panel_mass = max(self.panel_mass, message.payload_mass)
         position, rotation = pose_from_message(message.pose)  # same sample as the trunk target just before
         result = self.model.solve_arm_ik(
             *self.trunk, position, rotation, self.arm_q, iterations=20, seed_fallback=False
@@ -80,10 +102,32 @@ class Machine:
     def diagnostics_callback(self, message: DiagnosticArray) -> None:
         self.diagnostics += [status.message for status in message.status]
 
+    def suction_callback(self, request, response):
+        self.suction_calls.append(bool(request.data))
+        self.suction = bool(request.data)
+        response.success = True
+        return response
+
+    def carried_mass(self) -> float:
+        """What the arm carries: the panel while the suction holds it, less what the mount
+        took (the WBC's payload model going down in transfer)."""
+        if not self.suction:
+            return 0.0
+        return self.payload if self.mount else self.panel_mass
+
     def publish_state(self) -> None:
+        stamp = self.node.get_clock().now().to_msg()
+        status = DriverStatus(state=DriverStatus.STATE_ENABLED, active=True)
+        status.header.stamp = stamp
+        status.gripper.suction_commanded = status.gripper.suction_on = self.suction
+        status.gripper.holding = status.gripper.panel_present = self.suction
+        status.gripper.vacuum = 60000.0 if self.suction else 0.0
+        self.driver_publisher.publish(status)
+        wbc = WbcStatus(mode=self.wbc_mode, support_margin=0.3)
+        wbc.header.stamp = stamp
+        self.wbc_publisher.publish(wbc)
         if not self.echo:
             return
-        stamp = self.node.get_clock().now().to_msg()
         position, rotation = self.trunk if self.trunk is not None else (np.array([0.0, 0.0, 0.84]), np.eye(3))
         odometry = Odometry()
         odometry.header.stamp, odometry.header.frame_id, odometry.child_frame_id = stamp, "odom", "base_link"
@@ -93,6 +137,9 @@ class Machine:
         joints.header.stamp = stamp
         joints.name = list(self.model.arm_joint_names)
         joints.position = [float(x) for x in self.arm_q]
+        bare = self.model.arm_gravity_torques(rotation, self.arm_q, 0.0)
+        per_kg = self.model.arm_gravity_torques(rotation, self.arm_q, 1.0) - bare  # gravity is affine in the mass
+        joints.effort = [float(x) for x in bare + self.carried_mass() * per_kg]
         self.joint_publisher.publish(joints)
 
 
@@ -112,6 +159,7 @@ def graph(ros_context, request, robot, tmp_path):
     config = planner_config_from_dict(unflatten_parameters(FAST))
     helper = rclpy.create_node("machine_and_operator", context=ros_context)
     machine = Machine(helper, WholeBodyModel(robot, config.arm), echo)
+    machine.process = process
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(helper)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -174,7 +222,7 @@ def velocity_step(targets: list[tuple[float, TrunkTarget]]) -> float:
 
 def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
     config, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0), "the planner does not hold the measured pose"
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP), "the planner does not hold the measured pose"
     feedback: list = []
     _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), feedback)
     assert handle.accepted
@@ -191,7 +239,7 @@ def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
 
 def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
     _, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
     goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0)
     goal.panel_target.header.frame_id = "odom"
     goal.panel_target.pose = pose_message(np.array([4.5, 0.0, 1.6]), np.eye(3))
@@ -207,7 +255,7 @@ def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
 
 def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
     _, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
     goal = WalkTo.Goal()
     goal.goal.header.frame_id = "odom"
     goal.goal.pose = pose_message(np.array([1.5, 0.0, 0.84]), np.eye(3))
@@ -234,7 +282,7 @@ def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
 @pytest.mark.timeout(150)
 def test_install_panel_runs_its_phases_and_docks(graph) -> None:
     _, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
     goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0)
     goal.panel_target.header.frame_id = "odom"
     goal.panel_target.pose = pose_message(np.array([2.5, 0.0, 1.6]), rotation_from_rpy(0.0, 0.0, 0.0))
@@ -245,8 +293,12 @@ def test_install_panel_runs_its_phases_and_docks(graph) -> None:
     assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
     assert response.result.final_position_error <= 0.003
     assert response.result.final_orientation_error <= math.radians(0.5)
-    assert _phase_sequence(feedback) == ["pick", "lift", "approach", "align", "dock", "release", "retract"]
+    assert _phase_sequence(feedback) == ["pick", "lift", "approach", "align", "dock", "transfer", "release", "retract"]
     assert max(f.position_error for f in feedback if f.phase == "dock") < 0.005  # tracked while docking
+    assert machine.suction_calls == [True, False]  # on at pick, off once at the release (the gate granted it)
+    transfer = [m.payload_mass for m in machine.ee_targets if m.phase == "transfer"]
+    assert transfer[0] == pytest.approx(100.0, abs=1.0) and transfer[-1] == pytest.approx(0.0, abs=1.0)
+    assert all(m.suction_on for m in machine.ee_targets if m.phase == "transfer")
 
 
 def _phase_sequence(feedback: list) -> list[str]:
@@ -267,7 +319,7 @@ def test_install_panel_adjusts_the_angle_while_walking_along_the_facade(graph) -
     0.02 m/s keeps it inside the 3 mm docking tolerance; the tracking of the plan itself
     at 0.05 m/s is test_installation's.)"""
     _, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
     goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0, walk_while_installing=True)
     goal.panel_target.header.frame_id = "odom"
     target_rotation = np.eye(3)  # the facade runs along odom y
@@ -282,7 +334,17 @@ def test_install_panel_adjusts_the_angle_while_walking_along_the_facade(graph) -
     assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
     assert response.result.final_position_error <= 0.003
     assert response.result.final_orientation_error <= math.radians(0.5)
-    assert _phase_sequence(feedback) == ["pick", "lift", "approach", "adjust", "align", "dock", "release", "retract"]
+    assert _phase_sequence(feedback) == [
+        "pick",
+        "lift",
+        "approach",
+        "adjust",
+        "align",
+        "dock",
+        "transfer",
+        "release",
+        "retract",
+    ]
     adjusting = [m for m in machine.ee_targets if m.phase == "adjust"]
     first, last = (pose_from_message(m.pose)[1] for m in (adjusting[0], adjusting[-1]))
     assert math.degrees(angle_between(first, last)) == pytest.approx(10.0, abs=0.05)  # the commanded change
@@ -306,7 +368,7 @@ def test_without_state_it_holds_and_rejects_goals(graph) -> None:
 
 def test_stale_state_mid_motion_stops_smoothly_and_aborts(graph) -> None:
     _, helper, machine = graph
-    assert wait_for(lambda: len(machine.trunk_targets) > 20, 10.0)
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
     goal = WalkTo.Goal()
     goal.goal.header.frame_id = "odom"
     goal.goal.pose = pose_message(np.array([1.5, 0.0, 0.84]), np.eye(3))
@@ -321,3 +383,90 @@ def test_stale_state_mid_motion_stops_smoothly_and_aborts(graph) -> None:
     last = machine.trunk_targets[-1][1]
     assert np.hypot(last.twist.linear.x, last.twist.linear.y) < 1e-6
     assert velocity_step(machine.trunk_targets) < 1e-3
+
+
+def wall_goal() -> InstallPanel.Goal:
+    goal = InstallPanel.Goal(task_type=InstallPanel.Goal.TASK_WALL, panel_mass=100.0)
+    goal.panel_target.header.frame_id = "odom"
+    goal.panel_target.pose = pose_message(np.array([2.5, 0.0, 1.6]), np.eye(3))
+    return goal
+
+
+@pytest.mark.timeout(150)
+def test_a_wbc_that_stops_controlling_pauses_the_plan_and_aborts_with_the_panel_held(graph) -> None:
+    """WBC HOLDING during the approach: the plan clock stops (the ee targets freeze, at
+    rest), the goal aborts after health.abort_timeout with the reason, and the suction is
+    never switched off."""
+    _, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
+    feedback: list = []
+    _, handle = send(helper, InstallPanel, "install_panel", wall_goal(), feedback)
+    assert handle.accepted
+    assert wait_for(lambda: any(f.phase == "approach" for f in feedback), 60.0)
+    machine.wbc_mode = WbcStatus.MODE_HOLDING
+    response = result_of(handle, 30.0)
+    assert response.status == GoalStatus.STATUS_ABORTED
+    assert "stopped following" in response.result.message and "WBC HOLDING" in response.result.message
+    assert "panel held" in response.result.message
+    assert machine.suction_calls == [True]  # on at pick; never off
+    assert any("paused: the machine is not following (WBC HOLDING)" in m for m in machine.diagnostics)
+    count = len(machine.ee_targets)
+    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 10.0)
+    frozen = machine.ee_targets[count:]
+    positions = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in frozen])
+    assert np.abs(positions - positions[0]).max() < 1e-9  # frozen where the plan stopped
+    assert all(m.twist.linear.x == m.twist.linear.y == m.twist.linear.z == 0.0 for m in frozen)
+    assert all(m.payload_mass == pytest.approx(100.0) for m in frozen)  # the WBC still models the panel
+    _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
+    assert not second.accepted  # nothing starts while the machine does not follow
+
+
+@pytest.mark.timeout(150)
+def test_the_release_is_refused_while_the_arm_still_carries_the_panel(graph) -> None:
+    """No mount: the arm's efforts still show the whole panel after the transfer. The gate
+    refuses, the plan holds at the release point, the goal ends with the panel held."""
+    _, helper, machine = graph
+    machine.mount = False
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
+    feedback: list = []
+    _, handle = send(helper, InstallPanel, "install_panel", wall_goal(), feedback)
+    assert handle.accepted
+    response = result_of(handle, 90.0)
+    assert response.status == GoalStatus.STATUS_ABORTED
+    assert "release refused: the arm still carries 100 kg of 100 kg" in response.result.message
+    assert "the mount has not taken the panel" in response.result.message
+    assert machine.suction_calls == [True]
+    assert machine.suction  # still holding
+    assert "retract" not in _phase_sequence(feedback)
+
+
+def walk_goal(x: float) -> WalkTo.Goal:
+    goal = WalkTo.Goal()
+    goal.goal.header.frame_id = "odom"
+    goal.goal.pose = pose_message(np.array([x, 0.0, 0.84]), np.eye(3))
+    return goal
+
+
+@pytest.mark.timeout(120)
+def test_planning_stays_responsive_to_far_goals_cancel_and_sigint(graph) -> None:
+    """A walk_to 1000 km away is refused at once with the reason; a 19.5 m one takes many
+    seconds to plan: a cancel answers before its plan is done, and SIGINT stops the planner
+    process although the abandoned plan still computes."""
+    config, helper, machine = graph
+    assert wait_for(lambda: len(machine.trunk_targets) > 20, STARTUP)
+    _, far = send(helper, WalkTo, "walk_to", walk_goal(1e6), [])
+    response = result_of(far, 10.0)
+    assert response.status == GoalStatus.STATUS_ABORTED
+    assert "beyond walk.max_distance 20.0 m" in response.result.message
+    _, handle = send(helper, WalkTo, "walk_to", walk_goal(config.walk.max_distance - 0.5), [])
+    assert handle.accepted
+    cancel = handle.cancel_goal_async()
+    assert wait_for(cancel.done, 5.0)
+    response = result_of(handle, 5.0)  # planning this walk takes > 10 s here
+    assert response.status == GoalStatus.STATUS_CANCELED
+    assert response.result.message == "cancelled while planning: nothing moved"
+    _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
+    assert not second.accepted  # the abandoned plan still computes
+    assert wait_for(lambda: any("still being planned" in m for m in machine.diagnostics), 5.0)
+    machine.process.send_signal(signal.SIGINT)
+    assert machine.process.wait(timeout=5.0) is not None  # stopped, not waiting for the plan
