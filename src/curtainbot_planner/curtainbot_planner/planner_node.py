@@ -617,10 +617,12 @@ class PlannerNode(Node):
             self._report(DiagnosticStatus.WARN, f"release waiting: {step.refusal}")
         goal.last_refusal = step.refusal
         if step.stop:
-            held = float(goal.request.panel_mass) if supervisor.suction_requested is not False else 0.0
-            if carried is not None:
-                held = min(max(carried, 0.0), held)  # the WBC models what the arm really carries
-            self._stop(t, step.stop, held if phase.name in ("transfer", "release") else None)
+            payload = None  # the plan's payload at t
+            if phase.name == "release" and supervisor.suction_requested is not False:
+                # the WBC models what the arm really carries (the panel, less what the mount took)
+                panel = float(goal.request.panel_mass)
+                payload = panel if carried is None else min(max(carried, 0.0), panel)
+            self._stop(t, step.stop, payload)
         elif step.hold_at is not None:
             self._offset += t - step.hold_at  # hold the plan at this instant (every target at rest there)
 

@@ -23,6 +23,9 @@ WALL = (TaskType.WALL, np.array([2.5, 0.0, 1.6]), rotation_from_rpy(0.0, 0.0, 0.
 CEILING = (TaskType.CEILING, np.array([1.2, 0.0, 3.4]), rotation_from_rpy(0.0, -math.pi / 2.0, 0.0))
 FLOOR = (TaskType.FLOOR, np.array([1.3, 0.0, 0.1]), rotation_from_rpy(0.0, math.pi / 2.0, 0.0))
 CEILING_WALKING = (TaskType.CEILING, np.array([1.3, 0.0, 3.4]), CEILING[2])
+# walking towards it through the transfer phase too, the trunk ends 15 mm nearer: 1.3 m leaves the retract
+# out of reach (by 4 mm), 1.4 m keeps a 0.09 rad joint margin
+FLOOR_WALKING = (TaskType.FLOOR, np.array([1.4, 0.0, 0.1]), FLOOR[2])
 ALONG_FACADE = 0.05  # [m/s] the trunk speed along the facade while installing a wall panel
 
 
@@ -48,7 +51,7 @@ def docking_errors(planner, motion, target_p, target_r):
         (CEILING, None),
         (CEILING_WALKING, [0.01, 0.0, 0.0]),
         (FLOOR, None),
-        (FLOOR, [0.01, 0.0, 0.0]),
+        (FLOOR_WALKING, [0.01, 0.0, 0.0]),
     ],
     ids=["wall", "wall-walking", "ceiling", "ceiling-walking", "floor", "floor-walking"],
 )
