@@ -45,6 +45,7 @@ from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
 from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_planner import conversions
 from curtainbot_planner.exceptions import PlannerError
+from curtainbot_planner.goal_progress import InstallProgress, TurnProgress, WalkProgress
 from curtainbot_planner.goal_supervision import HealthSupervisor, InstallationSupervisor, PhaseMeasurement
 from curtainbot_planner.installation_task import TaskType
 from curtainbot_planner.machine_health import DriverReport, GripperReport, WbcReport, machine_problem
@@ -62,6 +63,7 @@ from curtainbot_planner.target_sampling import WholeBodyPlan
 CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
 PLANNING_POLL_PERIOD = 0.05  # [s] a goal being planned checks for cancel and shutdown this often
 ACTION_TYPES = {"turn_in_place": TurnInPlace, "walk_to": WalkTo, "install_panel": InstallPanel}
+ACTIONS = {"turn": "turn_in_place", "walk": "walk_to", "install": "install_panel"}  # goal kind -> action
 
 
 @dataclass
@@ -80,7 +82,7 @@ class ActiveGoal:
     walking: bool = False
     install: InstallationSupervisor | None = None  # installation: phases, gripper, release gate
     held: bool = False  # ended while the machine was not following: the plan stays frozen
-    last_refusal: str = ""  # the release gate's refusal last reported
+    last_refusal: str = ""  # the release gate's current refusal ("" while it grants or is not asked)
 
 
 class PlannerNode(Node):
@@ -337,6 +339,7 @@ class PlannerNode(Node):
                 "joint_states_fresh": self._fresh(self._arm),
                 "machine": self._machine_problem(self.now()) or "following",
                 "paused": self._health.lost_since is not None or self._frozen,
+                "release_gate": "" if self._goal is None else self._goal.last_refusal,
                 "rate_hz": self.config.rate,
             }
         message = DiagnosticArray()
@@ -515,10 +518,7 @@ class PlannerNode(Node):
             self._goal, self._reserved = goal, False
             self._plan, self._offset = goal.motion.plan, self.now()
             self._health = HealthSupervisor(self.config.health.abort_timeout)
-        start_base = self._base.value[0].copy()
-        start_yaw = yaw_of(self._base.value[1])
-        measured_turn, last_yaw, drift = 0.0, start_yaw, 0.0
-        release_errors = (math.inf, math.inf)
+        progress = self._progress_of(goal)
         period = 1.0 / self.config.feedback_rate
         try:
             while rclpy.ok(context=self.context):
@@ -535,41 +535,21 @@ class PlannerNode(Node):
                         if goal.kind == "install"
                         else (math.inf, math.inf)
                     )
-                if self._fresh(self._base):
-                    position, rotation = self._base.value
-                    yaw = yaw_of(rotation)
-                    measured_turn += math.remainder(yaw - last_yaw, 2.0 * math.pi)
-                    last_yaw = yaw
-                    drift = max(drift, float(np.linalg.norm(position[:2] - start_base[:2])))
                 margin = self._wbc.value if self._fresh(self._wbc) else goal.motion.report.min_stability_margin
-                progress = plan.progress(t) if not goal.stopping else 1.0
+                done = plan.progress(t) if not goal.stopping else 1.0
                 if goal.kind == "install":
-                    phase = sample.end_effector.phase
-                    if phase == "release" and errors[0] < math.inf:
-                        release_errors = errors
-                    feedback = InstallPanel.Feedback(
-                        phase=phase,
-                        progress=progress,
-                        position_error=errors[0],
-                        orientation_error=errors[1],
-                        stability_margin=margin,
-                    )
+                    fields = progress.feedback(sample.end_effector.phase, done, errors, margin)
                 elif goal.kind == "turn":
-                    feedback = TurnInPlace.Feedback(
-                        turned_angle=measured_turn, progress=progress, stability_margin=margin
-                    )
+                    if self._fresh(self._base):
+                        position, rotation = self._base.value
+                        progress.measure(position, yaw_of(rotation))
+                    fields = progress.feedback(done, margin)
                 else:
-                    remaining = float(
-                        np.linalg.norm(
-                            np.array([goal.request.goal.pose.position.x, goal.request.goal.pose.position.y])
-                            - sample.trunk.position[:2]
-                        )
-                    )
-                    feedback = WalkTo.Feedback(distance_remaining=remaining, progress=progress, stability_margin=margin)
-                goal_handle.publish_feedback(feedback)
+                    fields = progress.feedback(sample.trunk.position, done, margin)
+                goal_handle.publish_feedback(ACTION_TYPES[ACTIONS[goal.kind]].Feedback(**fields))
                 if goal.held or (plan.ended(t) and (self._fresh(self._base) or goal.stopping)):
                     break
-            return self._finish(goal_handle, goal, measured_turn, drift, release_errors)
+            return self._finish(goal_handle, goal, progress)
         finally:
             with self._lock:
                 self._goal = None
@@ -613,8 +593,10 @@ class PlannerNode(Node):
         step = supervisor.step(t, measured)
         if step.request_suction is not None:
             self._request_suction(goal, step.request_suction)
-        if step.refusal and step.refusal != goal.last_refusal:
+        if step.refusal and not goal.last_refusal:  # one WARN per refusal episode (its numbers change)
             self._report(DiagnosticStatus.WARN, f"release waiting: {step.refusal}")
+        elif goal.last_refusal and step.request_suction is False:
+            self._report(DiagnosticStatus.OK, "release granted")
         goal.last_refusal = step.refusal
         if step.stop:
             payload = None  # the plan's payload at t
@@ -645,54 +627,37 @@ class PlannerNode(Node):
 
         future.add_done_callback(answered)
 
-    def _finish(self, goal_handle, goal: ActiveGoal, measured_turn: float, drift: float, release_errors):
-        action_type = {"turn": TurnInPlace, "walk": WalkTo, "install": InstallPanel}[goal.kind]
-        result = action_type.Result()
+    def _progress_of(self, goal: ActiveGoal):
+        """The goal kind's feedback and result (goal_progress), from the measured start."""
         if goal.kind == "turn":
-            result.heading_error = float(goal.request.angle - measured_turn)
-            result.base_drift = drift
-            ok = (
-                abs(result.heading_error) <= self.config.turn.final_heading_tolerance
-                and drift <= self.config.turn.drift_tolerance
-            )
-            failure = f"heading error {math.degrees(result.heading_error):.2f} deg, drift {drift * 1000:.0f} mm"
-        elif goal.kind == "walk":
             position, rotation = self._base.value
-            target, target_rotation = conversions.pose_from_message(goal.request.goal.pose)
-            result.position_error = float(np.linalg.norm(position[:2] - target[:2]))
-            result.heading_error = float(math.remainder(yaw_of(target_rotation) - yaw_of(rotation), 2.0 * math.pi))
-            ok = (
-                result.position_error <= self.config.walk.position_tolerance
-                and abs(result.heading_error) <= self.config.walk.heading_tolerance
-            )
-            failure = (
-                f"position error {result.position_error:.3f} m, "
-                f"heading error {math.degrees(result.heading_error):.2f} deg"
-            )
+            return TurnProgress(float(goal.request.angle), position, yaw_of(rotation), self.config.turn)
+        if goal.kind == "walk":
+            target, rotation = conversions.pose_from_message(goal.request.goal.pose)
+            return WalkProgress(target, yaw_of(rotation), self.config.walk)
+        dock = next(p for p in goal.motion.plan.end_effector.phases if p.name == "dock")
+        return InstallProgress(dock.position_tolerance, dock.orientation_tolerance)
+
+    def _finish(self, goal_handle, goal: ActiveGoal, progress):
+        if goal.kind == "walk":
+            position, rotation = self._base.value
+            outcome = progress.result(position, yaw_of(rotation))
+        elif goal.kind == "install":
+            outcome = progress.result(goal.install.phase_errors.get("release"))
         else:
-            result.final_position_error, result.final_orientation_error = (float(x) for x in release_errors)
-            dock = next(p for p in goal.motion.plan.end_effector.phases if p.name == "dock")
-            release_errors = goal.install.phase_errors.get("release", release_errors)
-            ok = (
-                result.final_position_error <= dock.position_tolerance
-                and result.final_orientation_error <= dock.orientation_tolerance
-            )
-            failure = (
-                f"release error {result.final_position_error * 1000:.1f} mm, "
-                f"{math.degrees(result.final_orientation_error):.2f} deg (docking tolerance "
-                f"{dock.position_tolerance * 1000:.1f} mm, {math.degrees(dock.orientation_tolerance):.2f} deg)"
-            )
+            outcome = progress.result()
+        result = ACTION_TYPES[ACTIONS[goal.kind]].Result(**outcome.fields)
         if goal.abort_reason == "cancelled":
             result.success, result.message = False, "cancelled: stopped smoothly"
             goal_handle.canceled()
         elif goal.abort_reason:
             result.success, result.message = False, goal.abort_reason
             goal_handle.abort()
-        elif ok:
+        elif outcome.success:
             result.success, result.message = True, ""
             goal_handle.succeed()
         else:
-            result.success, result.message = False, failure
+            result.success, result.message = False, outcome.message
             goal_handle.abort()
         self._report(
             DiagnosticStatus.OK if result.success else DiagnosticStatus.WARN,
