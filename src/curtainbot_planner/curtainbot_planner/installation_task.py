@@ -22,7 +22,9 @@ rest-to-rest (so a phase boundary never steps a target):
               panel mass to 0 over the phase's duration: the mount's clips take the load
     release   hold at the target; the node's release gate must grant it (machine healthy,
               ee_link at the mark as measured, the arm no longer carrying the panel), then
-              suction off, confirmed by the gripper before the retract
+              suction off, confirmed by the gripper before the retract (the target's
+              suction_on stays true through this phase: whoever reads it never lets go
+              before the gate)
     retract   back along -x by retract_distance
 
 Each phase carries its position / orientation tolerance (checked at its end) and its
@@ -117,7 +119,7 @@ def build_installation_phases(
         ("align", dock_start, target_rotation, True, panel_mass, None),
         ("dock", target_position, target_rotation, True, panel_mass, None),
         ("transfer", target_position, target_rotation, True, panel_mass, 0.0),
-        ("release", target_position, target_rotation, False, 0.0, None),
+        ("release", target_position, target_rotation, True, 0.0, None),  # on the cup until the gate lets go
         ("retract", retract, target_rotation, False, 0.0, None),
     ]
     phases = []

@@ -149,7 +149,8 @@ def test_the_plan_has_a_transfer_between_dock_and_release_ramping_the_payload(ph
     np.testing.assert_allclose(transfer.end_pose()[0], by_name["dock"].end_pose()[0])  # held at the mark
     rates = np.gradient(payloads, transfer.t1 / 30.0)
     assert abs(rates[0]) < 5.0 and abs(rates[-1]) < 5.0  # minimum-jerk: it starts and ends at rest
-    assert by_name["release"].payload_mass == 0.0 and not by_name["release"].suction_on
+    assert by_name["release"].payload_mass == 0.0 and by_name["release"].suction_on  # until the gate lets go
+    assert not by_name["retract"].suction_on
 
 
 def test_pick_requests_suction_once_and_waits_until_the_gripper_holds(phases) -> None:

@@ -150,8 +150,10 @@ def test_phases_switch_suction_and_payload_and_dock_slowly(planner) -> None:
     phases = {p.name: p for p in motion.plan.end_effector.phases}
     for name in ("pick", "lift", "approach", "align", "dock"):
         assert phases[name].suction_on and phases[name].payload_mass == 80.0
-    for name in ("release", "retract"):
-        assert not phases[name].suction_on and phases[name].payload_mass == 0.0
+    assert phases["transfer"].suction_on and phases["transfer"].payload_mass == 80.0  # ramping to 0
+    assert phases["transfer"].payload_at(phases["transfer"].t1) == 0.0
+    assert phases["release"].suction_on and phases["release"].payload_mass == 0.0  # the gate lets go
+    assert not phases["retract"].suction_on and phases["retract"].payload_mass == 0.0
     dock_speed = max(
         np.linalg.norm(phases["dock"].segment.evaluate(t)[2])
         for t in np.linspace(phases["dock"].t0, phases["dock"].t1, 50)

@@ -419,6 +419,11 @@ def test_a_wbc_that_stops_controlling_pauses_the_plan_and_aborts_with_the_panel_
     assert all(m.payload_mass == pytest.approx(100.0) for m in frozen)  # the WBC still models the panel
     _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
     assert not second.accepted  # nothing starts while the machine does not follow
+    machine.wbc_mode = WbcStatus.MODE_CONTROLLING  # the operator's enable: the machine follows again
+    assert wait_for(lambda: any("bringing the held plan to rest" in m for m in machine.diagnostics), 10.0)
+    count = len(machine.ee_targets)
+    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 10.0)
+    assert all(m.payload_mass == pytest.approx(100.0) for m in machine.ee_targets[count:])  # still the panel
 
 
 @pytest.mark.timeout(150)
