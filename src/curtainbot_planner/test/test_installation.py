@@ -23,6 +23,9 @@ WALL = (TaskType.WALL, np.array([2.5, 0.0, 1.6]), rotation_from_rpy(0.0, 0.0, 0.
 CEILING = (TaskType.CEILING, np.array([1.2, 0.0, 3.4]), rotation_from_rpy(0.0, -math.pi / 2.0, 0.0))
 FLOOR = (TaskType.FLOOR, np.array([1.3, 0.0, 0.1]), rotation_from_rpy(0.0, math.pi / 2.0, 0.0))
 CEILING_WALKING = (TaskType.CEILING, np.array([1.3, 0.0, 3.4]), CEILING[2])
+# walking towards it through the transfer phase too, the trunk ends 15 mm nearer: 1.3 m leaves the retract
+# out of reach (by 4 mm), 1.4 m keeps a 0.09 rad joint margin
+FLOOR_WALKING = (TaskType.FLOOR, np.array([1.4, 0.0, 0.1]), FLOOR[2])
 ALONG_FACADE = 0.05  # [m/s] the trunk speed along the facade while installing a wall panel
 
 
@@ -48,7 +51,7 @@ def docking_errors(planner, motion, target_p, target_r):
         (CEILING, None),
         (CEILING_WALKING, [0.01, 0.0, 0.0]),
         (FLOOR, None),
-        (FLOOR, [0.01, 0.0, 0.0]),
+        (FLOOR_WALKING, [0.01, 0.0, 0.0]),
     ],
     ids=["wall", "wall-walking", "ceiling", "ceiling-walking", "floor", "floor-walking"],
 )
@@ -147,8 +150,10 @@ def test_phases_switch_suction_and_payload_and_dock_slowly(planner) -> None:
     phases = {p.name: p for p in motion.plan.end_effector.phases}
     for name in ("pick", "lift", "approach", "align", "dock"):
         assert phases[name].suction_on and phases[name].payload_mass == 80.0
-    for name in ("release", "retract"):
-        assert not phases[name].suction_on and phases[name].payload_mass == 0.0
+    assert phases["transfer"].suction_on and phases["transfer"].payload_mass == 80.0  # ramping to 0
+    assert phases["transfer"].payload_at(phases["transfer"].t1) == 0.0
+    assert phases["release"].suction_on and phases["release"].payload_mass == 0.0  # the gate lets go
+    assert not phases["retract"].suction_on and phases["retract"].payload_mass == 0.0
     dock_speed = max(
         np.linalg.norm(phases["dock"].segment.evaluate(t)[2])
         for t in np.linspace(phases["dock"].t0, phases["dock"].t1, 50)
