@@ -35,7 +35,7 @@ scenarios:
 
   wall_walking:
     description: "paper experiment 2 and the main job: wall panel (100 kg) docked while the trunk walks 0.055 m/s along the facade"
-    start: [0.0, -0.55, 0.0]
+    start: [0.0, -0.65, 0.0]  # the transfer phase walks 8 cm more than before: plans reach from -0.59 m to beyond -0.95 m
     goal:
       action: install_panel
       task: wall
@@ -118,7 +118,7 @@ scenarios:
   # gripper, the latched HOLD and the lockstep timeout are in).
   fault_wbc_killed_dock:
     description: "the WBC killed 0.5 s into dock (wall_walking): the driver holds, the panel stays on the cup, the goal ends with the reason"
-    start: [0.0, -0.55, 0.0]
+    start: [0.0, -0.65, 0.0]  # as wall_walking
     goal:
       action: install_panel
       task: wall
@@ -138,7 +138,7 @@ scenarios:
 
   fault_planner_killed_dock:
     description: "the planner killed 0.5 s into dock (wall_walking): the WBC holds on stale targets, the panel stays on the cup (the goal is lost)"
-    start: [0.0, -0.55, 0.0]
+    start: [0.0, -0.65, 0.0]  # as wall_walking
     goal:
       action: install_panel
       task: wall
@@ -157,7 +157,7 @@ scenarios:
 
   fault_estop_dock:
     description: "e-stop 0.5 s into dock (wall_walking): all axes FAULT, the panel stays on the cup, the planner stops with the reason"
-    start: [0.0, -0.55, 0.0]
+    start: [0.0, -0.65, 0.0]  # as wall_walking
     goal:
       action: install_panel
       task: wall
@@ -198,7 +198,7 @@ scenarios:
 
   fault_wbc_killed_tripod:
     description: "the WBC killed mid-stride 1.3 s into align (wall_walking, panel held, three feet down): the machine stays on its tripod"
-    start: [0.0, -0.55, 0.0]
+    start: [0.0, -0.65, 0.0]  # as wall_walking
     goal:
       action: install_panel
       task: wall

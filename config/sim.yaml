@@ -31,7 +31,9 @@ panel:
   # (normal pull): 12.3 kPa, 6.5 x. Both slip vacuums below the 40 kPa alarm: the alarm comes first.
   cup_area: 0.08               # [m^2] four 160 mm cups
   cup_friction: 0.5            # [-] rubber cup on the panel's back face
-  mount_engage_time: 0.2       # [s] the held panel within capture_distance / 5 deg of its mark this long: the clips engage
+  mount_engage_time: 0.2       # [s] the held panel within mount_engage_distance / _angle of its mark this long: the clips engage
+  mount_engage_distance: 0.002 # [m] the clips' play: within the docking tolerance (3 mm), so that clips caught on the way in (17 mm out, during dock) never fix the panel short of its mark
+  mount_engage_angle: 0.0087   # [rad] 0.5 deg, the docking tolerance
 
 servo:                         # the motion controller's loops (curtainbot_hydraulics ServoParameters)
   valve_bandwidth: 40.0        # [Hz]

@@ -19,7 +19,7 @@ from std_srvs.srv import SetBool, Trigger
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.fault_injection import Fault
 from curtainbot_msgs.action import InstallPanel, TurnInPlace
-from curtainbot_msgs.msg import WbcStatus
+from curtainbot_msgs.msg import DriverStatus, WbcStatus
 from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Goal
 
@@ -84,6 +84,7 @@ class Operator:
         self.on_progress = on_progress
         self.node.create_subscription(Clock, "/clock", self._clock, 10)
         self.node.create_subscription(WbcStatus, "wbc_status", self._status, 10)
+        self.node.create_subscription(DriverStatus, "driver_status", self._driver_status, 10)
         self.enable_client = self.node.create_client(SetBool, ENABLE_SERVICE)
         self.estop_client = self.node.create_client(Trigger, ESTOP_SERVICE)
         self.leak_client = self.node.create_client(SetBool, VACUUM_LEAK_SERVICE)
@@ -92,15 +93,19 @@ class Operator:
         self.turn_client = ActionClient(self.node, TurnInPlace, "turn_in_place")
         self.wbc_seen = False
         self.wbc_controlling = False  # the last status was a solve, not a hold (all inputs fresh)
+        self.driver_active = False  # the driver follows joint_commands (the planner accepts goals only then)
 
     def _clock(self, msg: Clock) -> None:
         self.progress.sim_time = _time(msg.clock)
 
     def _status(self, msg: WbcStatus) -> None:
         self.wbc_seen = True
-        self.wbc_controlling = not msg.fallback_active
+        self.wbc_controlling = msg.mode == WbcStatus.MODE_CONTROLLING
         if self.wbc_controlling:
             self.progress.margin = msg.support_margin
+
+    def _driver_status(self, msg: DriverStatus) -> None:
+        self.driver_active = msg.active
 
     def _wait(self, condition: Callable[[], bool], timeout: float, what: str, check: Callable[[], None]) -> None:
         end = time.monotonic() + timeout
@@ -123,8 +128,10 @@ class Operator:
             raise GraphError(f"the driver refused to enable: {response.message}")
 
     def wait_controlling(self, check: Callable[[], None], timeout: float = 120.0) -> None:
-        """Until the WBC solves on fresh inputs: the planner streams targets, so it has the state."""
+        """Until the WBC solves on fresh inputs (the planner streams targets, so it has the state) and
+        the driver follows its commands: the planner accepts a goal only from a machine that follows."""
         self._wait(lambda: self.wbc_controlling, timeout, "the WBC controlling on the planner's targets", check)
+        self._wait(lambda: self.driver_active, timeout, "the driver following joint_commands", check)
 
     def wait_sim_time(self, until: float, check: Callable[[], None], timeout: float) -> None:
         self._wait(lambda: self.progress.sim_time >= until, timeout, f"sim time {until:.1f} s", check)

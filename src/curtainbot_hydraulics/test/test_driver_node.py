@@ -51,7 +51,9 @@ class Machine:
         # one executor thread runs the driver, the simulated machine and the probe.
         config = {
             "channels": list(channels),
-            "command_timeout": 0.1,
+            # A watchdog HOLD now waits for an operator enable, so a test that is not about the
+            # watchdog must not trip it on a stall of the shared executor (measured > 0.1 s under load).
+            "command_timeout": 0.5,
             "heartbeat_timeout": 0.3,
             "feedback_timeout": 0.3,
             "max_command_age": 0.3,  # the probe's commands wait for the one executor thread too

@@ -19,8 +19,8 @@ vacuum reaches the controller's hold threshold. The cup lets go when the vacuum 
 the vacuum that holds the panel's weight (quasi-static: clamping p A minus the normal pull,
 shear within friction x clamping; `slip_vacuum`) - a slip, the panel falls, unless the rack
 or the mount carries it; with the valve vented it is the release. The mount's clips engage
-(weld `mount`) when the held panel has been within the capture distance / angle of its mark
-for `panel.mount_engage_time`, while the suction still holds: the mount takes the load
+(weld `mount`) when the held panel has been within `panel.mount_engage_distance` /
+`mount_engage_angle` of its mark (the clips' play) for `panel.mount_engage_time`, while the suction still holds: the mount takes the load
 before the release.
 """
 
@@ -107,7 +107,7 @@ class SimulatedMachine:
         self._dof = self.scene.joint_dof
         self._panel_offset = np.asarray(robot.payload_com_in_ee, dtype=float)
         self.events: list[str] = []  # what happened to the panel, for the node to log ("t=...: ...")
-        self._at_mark_for = 0.0  # [s] the held panel within the capture distance / angle of its mark
+        self._at_mark_for = 0.0  # [s] the held panel within the mount's engage distance / angle of its mark
         self._set_initial_state(initial)
         self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
         holding = self._static_cylinder_forces(self.plant.arms)
@@ -295,7 +295,9 @@ class SimulatedMachine:
             self._event(f"panel picked at {gripper.vacuum / 1e3:.1f} kPa")
         if self.mount is not None and not active[eq["mount"]]:
             distance, angle = self._panel_error(self.mount.position, self.mount.rotation)
-            self._at_mark_for = self._at_mark_for + dt if distance <= capture and angle <= CAPTURE_ANGLE else 0.0
+            panel = self.sim.panel
+            at_mark = distance <= panel.mount_engage_distance and angle <= panel.mount_engage_angle
+            self._at_mark_for = self._at_mark_for + dt if at_mark else 0.0
             if self._at_mark_for >= self.sim.panel.mount_engage_time:
                 weld_here(self.model, self.data, eq["mount"])
                 active[eq["mount"]] = 1

@@ -46,6 +46,8 @@ class PanelConfig:
     cup_area: float = 0.08
     cup_friction: float = 0.5
     mount_engage_time: float = 0.2
+    mount_engage_distance: float = 0.002
+    mount_engage_angle: float = 0.0087
 
 
 @dataclass(frozen=True)
@@ -129,6 +131,8 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         "timing.ground_truth_period": config.timing.ground_truth_period,
         "panel.cup_area": config.panel.cup_area,
         "panel.cup_friction": config.panel.cup_friction,
+        "panel.mount_engage_distance": config.panel.mount_engage_distance,
+        "panel.mount_engage_angle": config.panel.mount_engage_angle,
         **{f"panel.size[{i}]": v for i, v in enumerate(config.panel.size)},
     }
     for where, value in positive.items():

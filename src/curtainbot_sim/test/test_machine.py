@@ -139,24 +139,37 @@ def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_dr
     mount = scenarios["wall_standing"].mount
     machine = make_machine("wall_standing")
     eq = machine.scene.equality
-    # Put the panel, held, at its mark: move it there with the suction's weld off, then re-weld.
-    panel_at_mark = mount.position + mount.rotation @ machine._panel_offset
-    a = machine.scene.panel_qpos
-    machine.data.eq_active[eq["rack"]] = 0
-    machine.data.qpos[a : a + 3] = panel_at_mark
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, mount.rotation.reshape(9))
-    machine.data.qpos[a + 3 : a + 7] = quat
-    mujoco.mj_forward(machine.model, machine.data)
-    weld_here(machine.model, machine.data, eq["suction"])
-    machine.data.eq_active[eq["suction"]] = 1
     gripper = machine.controller.gripper
     gripper.command(True, release_allowed=True)
     gripper.panel_present, gripper.vacuum = True, gripper.p.supply_vacuum
+
+    def hold_panel_at(offset: np.ndarray) -> None:
+        """Move the panel, held, to its mark + offset (suction weld off, moved, re-welded)."""
+        a = machine.scene.panel_qpos
+        machine.data.eq_active[eq["rack"]] = 0
+        machine.data.eq_active[eq["suction"]] = 0
+        machine.data.qpos[a : a + 3] = mount.position + mount.rotation @ machine._panel_offset + offset
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, mount.rotation.reshape(9))
+        machine.data.qpos[a + 3 : a + 7] = quat
+        machine.data.qvel[:] = 0.0
+        mujoco.mj_forward(machine.model, machine.data)
+        weld_here(machine.model, machine.data, eq["suction"])
+        machine.data.eq_active[eq["suction"]] = 1
+
+    # Gravity off while the panel is placed: the uncontrolled arm stays where it is put.
+    gravity = machine.model.opt.gravity.copy()
+    machine.model.opt.gravity[:] = 0.0
+    # Held 10 mm short of its mark (still docking) for longer than mount_engage_time: no clip.
+    hold_panel_at(np.array([0.0, 0.0, 0.010]))
+    _run(machine, 0.4)
+    assert machine.holders() == ("suction",), "clips caught short of the mark"
+    hold_panel_at(np.zeros(3))
     _run(machine, 0.15)
     assert machine.holders() == ("suction",)  # not yet mount_engage_time at the mark
     _run(machine, 0.1)
     assert machine.holders() == ("suction", "mount") and "clipped" in machine.events[-1]
+    machine.model.opt.gravity[:] = gravity
     _suction(machine, False)
     while machine.holders() != ("mount",):  # vented below the slip vacuum: the cup lets go
         machine.advance(0.002)
@@ -208,6 +221,6 @@ def test_hard_friction_holds_inside_the_cone_and_slides_outside(
 
 def test_the_gripper_and_lockstep_keys_of_sim_yaml_are_the_defaults(sim_config) -> None:
     defaults = SimConfig()
-    for key in ("cup_area", "cup_friction", "mount_engage_time"):
+    for key in ("cup_area", "cup_friction", "mount_engage_time", "mount_engage_distance", "mount_engage_angle"):
         assert getattr(sim_config.panel, key) == getattr(defaults.panel, key), key
     assert sim_config.timing.lockstep_timeout == defaults.timing.lockstep_timeout
