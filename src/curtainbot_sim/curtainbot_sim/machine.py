@@ -20,8 +20,8 @@ the vacuum that holds the panel's weight (quasi-static: clamping p A minus the n
 shear within friction x clamping; `slip_vacuum`) - a slip, the panel falls, unless the rack
 or the mount carries it; with the valve vented it is the release. The mount's clips engage
 (weld `mount`) when the held panel has been within `panel.mount_engage_distance` /
-`mount_engage_angle` of its mark (the clips' play) for `panel.mount_engage_time`, while the suction still holds: the mount takes the load
-before the release.
+`mount_engage_angle` of its mark (the clips' play) for `panel.mount_engage_time`, while the
+suction still holds: the mount takes the load before the release.
 """
 
 from __future__ import annotations
