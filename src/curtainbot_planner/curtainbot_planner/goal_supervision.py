@@ -2,7 +2,8 @@
 
 `HealthSupervisor` (every goal): when the machine's health is lost the plan is paused
 (the node stops its plan clock and publishes the frozen targets at rest), the reason is
-reported once, and after `abort_timeout` the goal aborts with it, the panel held. Health
+reported once, and after `abort_timeout` the goal aborts with it and the gripper's word on
+the panel (never assumed: a vacuum leak can have let it go). Health
 back within the timeout: the plan continues where it stopped.
 
 `InstallationSupervisor` (install goals): each phase must end within its tolerance, as
@@ -20,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 from curtainbot_planner.end_effector_plan import Phase
-from curtainbot_planner.machine_health import GripperReport
+from curtainbot_planner.machine_health import GripperReport, gripper_words
 from curtainbot_planner.release_gate import ReleaseEvidence, release_refusal
 
 
@@ -29,7 +30,7 @@ class HealthStep:
     paused: bool  # hold the plan clock and the targets
     lost: str = ""  # health was just lost: report this once (WARN)
     regained: bool = False  # health just came back (INFO)
-    abort: str = ""  # end the goal with this reason (the panel held)
+    abort: str = ""  # end the goal with this reason
 
 
 class HealthSupervisor:
@@ -40,7 +41,7 @@ class HealthSupervisor:
         self.lost_since: float | None = None
         self.reason = ""
 
-    def update(self, now: float, problem: str) -> HealthStep:
+    def update(self, now: float, problem: str, gripper: GripperReport | None = None) -> HealthStep:
         if not problem:
             if self.lost_since is None:
                 return HealthStep(paused=False)
@@ -53,7 +54,7 @@ class HealthSupervisor:
             return HealthStep(
                 paused=True,
                 abort=f"the machine stopped following for {self.abort_timeout:.1f} s ({self.reason}): "
-                "goal aborted, the plan held where it stopped, the panel held",
+                f"goal aborted, the plan held where it stopped, {gripper_words(gripper)}",
             )
         return HealthStep(paused=True)
 

@@ -32,7 +32,7 @@ class GripperReport:
 class DriverReport:
     state: int  # DriverStatus.STATE_*
     active: bool
-    faults: tuple[tuple[int, str], ...]  # latched (kind, source)
+    faults: tuple[tuple[str, str], ...]  # latched (kind's name, source), e.g. ("VACUUM_LOST", "gripper")
     gripper: GripperReport
     received: float  # [s] node clock
 
@@ -55,7 +55,7 @@ def machine_problem(driver: DriverReport | None, wbc: WbcReport | None, now: flo
             state = DRIVER_STATES.get(driver.state, f"state {driver.state}")
             problems.append(f"driver {state}{'' if driver.active else ', not active'}")
         if driver.faults:
-            problems.append(f"driver fault ({len(driver.faults)} latched)")
+            problems.append("driver fault " + ", ".join(f"{kind} from {source}" for kind, source in driver.faults))
     if wbc is None:
         problems.append("no wbc_status")
     elif now - wbc.received > status_timeout:
@@ -63,3 +63,14 @@ def machine_problem(driver: DriverReport | None, wbc: WbcReport | None, now: flo
     elif wbc.mode != WBC_CONTROLLING:
         problems.append(f"WBC {WBC_MODES.get(wbc.mode, f'mode {wbc.mode}')}")
     return "; ".join(problems)
+
+
+def gripper_words(gripper: GripperReport | None) -> str:
+    """What the gripper says of the panel, for a goal's result."""
+    if gripper is None:
+        return "the gripper's state unknown (no fresh driver_status)"
+    if gripper.holding:
+        return f"the panel held ({gripper.vacuum / 1e3:.0f} kPa)"
+    if gripper.panel_present or gripper.suction_on:
+        return f"the gripper does NOT hold the panel ({gripper.vacuum / 1e3:.0f} kPa)"
+    return "no panel on the cup"

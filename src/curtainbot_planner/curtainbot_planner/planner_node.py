@@ -42,7 +42,7 @@ from std_srvs.srv import SetBool
 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
-from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, Fault, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_planner import conversions
 from curtainbot_planner.exceptions import PlannerError
 from curtainbot_planner.goal_progress import InstallProgress, TurnProgress, WalkProgress
@@ -64,6 +64,7 @@ from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
 CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
 PLANNING_POLL_PERIOD = 0.05  # [s] a goal being planned checks for cancel and shutdown this often
+FAULT_KINDS = {getattr(Fault, n): n.removeprefix("KIND_") for n in dir(Fault) if n.startswith("KIND_")}
 ACTION_TYPES = {"turn_in_place": TurnInPlace, "walk_to": WalkTo, "install_panel": InstallPanel}
 ACTIONS = {"turn": "turn_in_place", "walk": "walk_to", "install": "install_panel"}  # goal kind -> action
 
@@ -217,7 +218,7 @@ class PlannerNode(Node):
     def driver_status_callback(self, message: DriverStatus) -> None:
         g = message.gripper
         gripper = GripperReport(bool(g.suction_on), bool(g.holding), bool(g.panel_present), float(g.vacuum))
-        faults = tuple((int(f.kind), str(f.source)) for f in message.faults)
+        faults = tuple((FAULT_KINDS.get(f.kind, f"kind {f.kind}"), str(f.source)) for f in message.faults)
         self._driver = DriverReport(int(message.state), bool(message.active), faults, gripper, self.now())
 
     def _machine_problem(self, now: float) -> str:
@@ -305,7 +306,7 @@ class PlannerNode(Node):
         if goal is not None and goal.held:
             self._offset += dt
             return True
-        step = self._health.update(now, problem)
+        step = self._health.update(now, problem, self._gripper(now))
         what = f"{goal.kind} goal" if goal is not None else f"{self._plan.kind} plan"
         if step.lost:
             self._report(DiagnosticStatus.WARN, f"{what} paused: the machine is not following ({step.lost})")

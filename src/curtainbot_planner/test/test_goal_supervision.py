@@ -42,7 +42,7 @@ def driver(state: int = DRIVER_ENABLED, active: bool = True, faults=(), received
         (driver(), WbcReport(WBC_CONTROLLING, 9.5), "wbc_status stale (0.50 s old)"),
         (driver(state=5, active=False), WbcReport(WBC_CONTROLLING, 10.0), "driver ESTOP, not active"),
         (driver(active=False), WbcReport(WBC_CONTROLLING, 10.0), "driver ENABLED, not active"),
-        (driver(faults=[(8, "arm")]), WbcReport(WBC_CONTROLLING, 10.0), "driver fault (1 latched)"),
+        (driver(faults=[("AXIS_FAULT", "arm")]), WbcReport(WBC_CONTROLLING, 10.0), "driver fault AXIS_FAULT from arm"),
         (driver(), WbcReport(1, 10.0), "WBC HOLDING"),
         (driver(), WbcReport(2, 10.0), "WBC FALLBACK"),
         (driver(state=4, active=False), WbcReport(1, 10.0), "driver FAULT, not active; WBC HOLDING"),
@@ -72,9 +72,22 @@ def test_lost_health_pauses_reports_once_and_aborts_after_the_timeout() -> None:
     assert first.paused and first.lost == "WBC HOLDING" and not first.abort
     steps = [supervisor.update(1.0 + k * 0.01, "WBC HOLDING") for k in range(1, 199)]
     assert all(s.paused and not s.lost and not s.abort for s in steps)  # one report per episode
-    final = supervisor.update(3.0, "driver ESTOP, not active")
+    final = supervisor.update(3.0, "driver ESTOP, not active", HOLDING)
     assert final.paused and final.abort.startswith("the machine stopped following for 2.0 s (WBC HOLDING)")
-    assert "panel held" in final.abort
+    assert final.abort.endswith("the panel held (60 kPa)")
+
+
+def test_the_abort_says_what_the_gripper_says_of_the_panel_never_assumes_it() -> None:
+    leaking = GripperReport(suction_on=True, holding=False, panel_present=True, vacuum=20000.0)
+    for gripper, words in (
+        (leaking, "the gripper does NOT hold the panel (20 kPa)"),
+        (GripperReport(), "no panel on the cup"),
+        (None, "the gripper's state unknown (no fresh driver_status)"),
+    ):
+        supervisor = HealthSupervisor(abort_timeout=1.0)
+        supervisor.update(0.0, "driver FAULT, not active; driver fault VACUUM_LOST from gripper")
+        abort = supervisor.update(1.0, "driver FAULT, not active", gripper).abort
+        assert abort.endswith(words) and "VACUUM_LOST from gripper" in abort
 
 
 def test_health_back_within_the_timeout_resumes_and_a_new_episode_starts_afresh() -> None:

@@ -21,7 +21,8 @@ shear within friction x clamping; `slip_vacuum`) - a slip, the panel falls, unle
 or the mount carries it; with the valve vented it is the release. The mount's clips engage
 (weld `mount`) when the held panel has been within `panel.mount_engage_distance` /
 `mount_engage_angle` of its mark (the clips' play) for `panel.mount_engage_time`, while the
-suction still holds: the mount takes the load before the release.
+suction still holds: they carry its weight (the mount takes the load before the release), and
+when the cup lets go they hold it at its mark (weld `mount`).
 """
 
 from __future__ import annotations
@@ -38,10 +39,14 @@ from curtainbot_hydraulics.servo_valve_model import ServoParameters
 from curtainbot_hydraulics.simulated_controller import ControllerTiming, Frame, SimulatedMotionController
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
-from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_here
+from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_at, weld_here
 from curtainbot_sim.sim_config import SimConfig
 
 CAPTURE_ANGLE = math.radians(5.0)  # [rad] the cup catches / the clips engage within this of the mark
+
+
+CLIP_STIFFNESS = 2e6  # [N/m] the mount's clips: 0.5 mm under the 100 kg panel's weight
+CLIP_DAMPING = 2e4  # [N s/m] about 0.7 of critical with the panel's 100 kg
 
 
 @dataclass(frozen=True)
@@ -107,6 +112,8 @@ class SimulatedMachine:
         self._dof = self.scene.joint_dof
         self._panel_offset = np.asarray(robot.payload_com_in_ee, dtype=float)
         self.events: list[str] = []  # what happened to the panel, for the node to log ("t=...: ...")
+        self._clipped = False  # the mount's clips carry the panel (while the cup still holds it)
+        self._clip_anchor = np.zeros(3)  # [m] where the clips caught the panel's centre of mass
         self._at_mark_for = 0.0  # [s] the held panel within the mount's engage distance / angle of its mark
         self._set_initial_state(initial)
         self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
@@ -239,7 +246,8 @@ class SimulatedMachine:
         """What holds the panel now (ground truth): a subset of rack, suction, mount; () when free."""
         if not self.scene.has_panel:
             return ()
-        return tuple(name for name, eq in self.scene.equality.items() if self.data.eq_active[eq])
+        welds = [name for name, eq in self.scene.equality.items() if self.data.eq_active[eq]]
+        return tuple([*welds, "mount"] if self._clipped and "mount" not in welds else welds)
 
     def slip_vacuum(self) -> float:
         """The vacuum [Pa] below which the cup no longer holds the panel's weight where it is.
@@ -274,12 +282,14 @@ class SimulatedMachine:
                     gripper.panel_present = True
                     self._event("panel on the cup")
             return
-        supported = bool(active[eq["rack"]] or active[eq["mount"]])
+        supported = bool(active[eq["rack"]] or active[eq["mount"]] or self._clipped)
         slip = self.slip_vacuum()
         if gripper.vacuum < slip and (not gripper.suction_on or not supported):
             active[eq["suction"]] = 0
             gripper.panel_present = False
             self._at_mark_for = 0.0
+            if self._clipped:
+                self._weld_at_mark()
             if supported:
                 self._event(f"panel released onto its {'mount' if active[eq['mount']] else 'rack'}")
             elif gripper.suction_on:
@@ -293,18 +303,54 @@ class SimulatedMachine:
         if active[eq["rack"]] and gripper.vacuum >= gripper.p.hold_threshold:
             active[eq["rack"]] = 0
             self._event(f"panel picked at {gripper.vacuum / 1e3:.1f} kPa")
-        if self.mount is not None and not active[eq["mount"]]:
-            distance, angle = self._panel_error(self.mount.position, self.mount.rotation)
-            panel = self.sim.panel
-            at_mark = distance <= panel.mount_engage_distance and angle <= panel.mount_engage_angle
-            self._at_mark_for = self._at_mark_for + dt if at_mark else 0.0
-            if self._at_mark_for >= self.sim.panel.mount_engage_time:
-                weld_here(self.model, self.data, eq["mount"])
-                active[eq["mount"]] = 1
-                self._event(
-                    f"panel clipped into its mount {distance * 1000:.1f} mm / {math.degrees(angle):.2f} deg "
-                    "from its mark (the suction still holds)"
-                )
+        if self.mount is None:
+            return
+        panel = self.sim.panel
+        distance, angle = self._panel_error(self.mount.position, self.mount.rotation)
+        if self._clipped:
+            pulled_out = distance > 3.0 * panel.mount_engage_distance
+            self._set_clips(not pulled_out)
+            if pulled_out:
+                self._event(f"panel pulled out of its clips ({distance * 1000:.1f} mm from its mark)")
+            return
+        at_mark = distance <= panel.mount_engage_distance and angle <= panel.mount_engage_angle
+        self._at_mark_for = self._at_mark_for + dt if at_mark else 0.0
+        if self._at_mark_for >= panel.mount_engage_time:
+            self._set_clips(True)
+            self._event(
+                f"panel clipped into its mount {distance * 1000:.1f} mm / {math.degrees(angle):.2f} deg "
+                "from its mark: the clips carry its weight (the suction still holds)"
+            )
+
+    def _set_clips(self, engaged: bool) -> None:
+        """The clips hold the panel where they caught it, as a stiff spring-damper on its centre of
+        mass (CLIP_STIFFNESS, CLIP_DAMPING), not a weld: a weld would close a rigid loop world -
+        panel - cup - arm, which MuJoCo could not integrate on the ceiling and floor tasks (the
+        simulation blew up). The spring takes whatever load the arm lets go of."""
+        body = self.scene.panel_body
+        if engaged and not self._clipped:
+            self._clip_anchor = self.data.xipos[body].copy()
+        self._clipped = engaged
+        if not engaged:
+            self.data.xfrc_applied[body, :3] = 0.0
+            return
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
+        force = CLIP_STIFFNESS * (self._clip_anchor - self.data.xipos[body]) - CLIP_DAMPING * velocity[3:]
+        limit = 2.0 * self.sim.panel.mass * self.robot.gravity
+        norm = float(np.linalg.norm(force))
+        self.data.xfrc_applied[body, :3] = force if norm <= limit else force * (limit / norm)
+
+    def _weld_at_mark(self) -> None:
+        """The cup let go of a clipped panel: the mount holds it where the clips locate it, at its mark."""
+        self._set_clips(False)
+        mark = self.mount
+        quaternion = np.zeros(4)
+        mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(mark.rotation).reshape(9))
+        at_mark = mark.position + mark.rotation @ self._panel_offset
+        eq = self.scene.equality["mount"]
+        weld_at(self.model, eq, at_mark, quaternion, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+        self.data.eq_active[eq] = 1
 
     # Stepping ------------------------------------------------------------------------------
     def receive_frames(self, frames: list[Frame]) -> None:

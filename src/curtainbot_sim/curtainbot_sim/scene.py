@@ -229,19 +229,25 @@ def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, 
 
 
 def weld_here(model: mujoco.MjModel, data: mujoco.MjData, equality: int) -> None:
-    """Set a weld's relative pose to the bodies' current one, so that switching it on moves nothing.
+    """Set a weld's relative pose to the bodies' current one, so that switching it on moves nothing."""
+    body1, body2 = model.eq_obj1id[equality], model.eq_obj2id[equality]
+    weld_at(model, equality, data.xpos[body1], data.xquat[body1], data.xpos[body2], data.xquat[body2])
+
+
+def weld_at(
+    model: mujoco.MjModel, equality: int, x1: np.ndarray, q1: np.ndarray, x2: np.ndarray, q2: np.ndarray
+) -> None:
+    """Set a weld's relative pose to the one of body1 at (x1, q1) and body2 at (x2, q2) (quaternions w x y z).
 
     MuJoCo's weld error is (x1 + R1 relpos) - (x2 + R2 anchor) and the axis of
     q1^-1 q2 relquat (with the anchor at body2's origin)."""
-    body1, body2 = model.eq_obj1id[equality], model.eq_obj2id[equality]
-    x1, x2 = data.xpos[body1], data.xpos[body2]
-    r1 = data.xmat[body1].reshape(3, 3)
-    q1, q2 = data.xquat[body1], data.xquat[body2]
+    r1 = np.zeros(9)
+    mujoco.mju_quat2Mat(r1, np.asarray(q1, dtype=float))
     relquat = np.zeros(4)
     q2_inverse = np.zeros(4)
-    mujoco.mju_negQuat(q2_inverse, q2)
-    mujoco.mju_mulQuat(relquat, q2_inverse, q1)
+    mujoco.mju_negQuat(q2_inverse, np.asarray(q2, dtype=float))
+    mujoco.mju_mulQuat(relquat, q2_inverse, np.asarray(q1, dtype=float))
     model.eq_data[equality, 0:3] = 0.0
-    model.eq_data[equality, 3:6] = r1.T @ (x2 - x1)
+    model.eq_data[equality, 3:6] = r1.reshape(3, 3).T @ (np.asarray(x2, dtype=float) - np.asarray(x1, dtype=float))
     model.eq_data[equality, 6:10] = relquat
     model.eq_data[equality, 10] = 1.0

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from curtainbot_model.cylinder_geometry import CylinderGeometry
-from curtainbot_sim.machine import MujocoPlant
+from curtainbot_sim.machine import CLIP_STIFFNESS, MujocoPlant
 from curtainbot_sim.scene import weld_here
 from curtainbot_sim.sim_config import SimConfig
 
@@ -164,21 +164,30 @@ def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_dr
     hold_panel_at(np.array([0.0, 0.0, 0.010]))
     _run(machine, 0.4)
     assert machine.holders() == ("suction",), "clips caught short of the mark"
-    hold_panel_at(np.zeros(3))
+    hold_panel_at(np.array([0.0, 0.0, 0.0005]))  # within the clips' play
     _run(machine, 0.15)
     assert machine.holders() == ("suction",)  # not yet mount_engage_time at the mark
     _run(machine, 0.1)
     assert machine.holders() == ("suction", "mount") and "clipped" in machine.events[-1]
-    machine.model.opt.gravity[:] = gravity
+    # The clips' spring pushes a panel that moved out of place (0.5 mm up, at rest) back down.
+    panel, a = machine.scene.panel_body, machine.scene.panel_qpos
+    machine.data.qvel[:] = 0.0
+    machine.data.qpos[a + 2] += 0.0005
+    mujoco.mj_forward(machine.model, machine.data)
+    offset = machine.data.xipos[panel] - machine._clip_anchor
+    machine._set_clips(True)
+    np.testing.assert_allclose(machine.data.xfrc_applied[panel, :3], -CLIP_STIFFNESS * offset, rtol=1e-6, atol=1e-6)
+    assert offset[2] > 4e-4 and machine.data.xfrc_applied[panel, 2] < -0.8 * CLIP_STIFFNESS * 5e-4
     _suction(machine, False)
     while machine.holders() != ("mount",):  # vented below the slip vacuum: the cup lets go
         machine.advance(0.002)
         assert machine.time < 2.0
     assert "released onto its mount" in machine.events[-1]
-    # The mount alone holds it (where the uncontrolled arm's pull left it: this arm is not at the mark).
-    mounted = machine.panel_pose().position
+    # The mount alone holds it, at its mark (the clips locate it), in gravity, nothing else pushing it.
+    assert not machine.data.xfrc_applied[panel].any()
+    machine.model.opt.gravity[:] = gravity
     _run(machine, 0.3)
-    assert np.linalg.norm(machine.panel_pose().position - mounted) < 1e-3
+    assert machine._panel_error(mount.position, mount.rotation)[0] < 1e-3, "the clips hold the panel at its mark"
 
     dropped = make_machine("wall_standing")
     _suction(dropped, True)
