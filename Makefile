@@ -7,7 +7,7 @@ run:
 test:
 	@bash scripts/test.sh
 
-scenarios:  # the paper's experiments in simulation (tests/test_scenarios.py), ~25 min on 2 cores
+scenarios:  # the paper's experiments and the fault scenarios in simulation (tests/test_scenarios.py), ~35 min on 2 cores
 	@bash scripts/test.sh tests/test_scenarios.py -m scenario -s
 
 lint:
