@@ -18,6 +18,14 @@ PERIOD = 0.002  # [s] the WBC's and the simulation's publish period
 DRIVER_EVERY = 5  # 200 Hz set-points / feedback handling: the driver's control timer
 
 
+def command_frames(driver, robot, command, now: float) -> list[tuple[int, int, bytes]]:
+    """The driver core's set-point frames for one WBC command, as (channel, frame ID, data)."""
+    frames = driver.handle_command(
+        robot.joint_names, command.joint_positions, command.joint_velocities, command.joint_torques, now
+    )
+    return [(f.channel, f.frame_id, f.data) for f in frames]
+
+
 def suction_frame(codec, machine, command: SuctionCommand) -> tuple[int, int, bytes]:
     """PC_Gripper on the gripper's channel (the driver's part, by hand here)."""
     channel = machine.controller.gripper_channel
@@ -72,16 +80,7 @@ def test_takes_the_panel_over_and_holds_it_within_a_millimetre(robot, make_machi
             targets.payload_mass = 100.0  # the WBC carries it from here, as the planner's pick phase says
         command = wbc.step(state, targets)
         assert not command.fallback_active, command.fallback_reason
-        to_machine += [
-            (f.channel, f.frame_id, f.data)
-            for f in driver.handle_command(
-                robot.joint_names,
-                command.joint_positions,
-                command.joint_velocities,
-                command.joint_torques,
-                machine.time,
-            )
-        ]
+        to_machine += command_frames(driver, robot, command, machine.time)
         if machine.time > 0.5:
             ee_errors.append(np.linalg.norm(machine.ee_pose().position - ee_target))
     assert driver.machine.label == "ENABLED/ACTIVE"
@@ -141,16 +140,7 @@ def test_the_watchdog_hold_keeps_a_tripod_with_the_panel_still(robot, make_machi
             targets.trunk.linear_velocity = np.array([speed, 0.0, 0.0])
         command = wbc.step(state, targets)
         assert not command.fallback_active, command.fallback_reason
-        to_machine += [
-            (f.channel, f.frame_id, f.data)
-            for f in driver.handle_command(
-                robot.joint_names,
-                command.joint_positions,
-                command.joint_velocities,
-                command.joint_torques,
-                machine.time,
-            )
-        ]
+        to_machine += command_frames(driver, robot, command, machine.time)
         base_at_stop, feet_at_stop = machine.base_pose().position.copy(), machine.foot_positions().copy()
     assert driver.machine.label == "ENABLED/HOLD"
     assert all(s == AxisState.HOLD for s in machine.controller.axis_states())
