@@ -135,6 +135,7 @@ def test_the_measured_cases_of_issue_13_are_rejected(tripod, standing_state, mak
         assert held.mode == CommandMode.HOLDING and held.rejection.limit == limit, held.fallback_reason
 
 
+ALSO_BROKEN_BY = {"trunk_position": ("trunk_height",)}  # (in-range trunk offsets keep the height in range)
 _UNIT = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1)
 
 
@@ -160,7 +161,8 @@ def test_no_target_inside_the_limits_holds_and_none_outside_is_tracked(
         assert command.mode == CommandMode.CONTROLLING, command.fallback_reason
     else:
         assert command.mode == CommandMode.HOLDING, f"{broken} x {excess} was tracked"
-        assert command.rejection.limit == broken, command.fallback_reason
+        # A trunk target far enough away vertically also leaves the height range: either names it.
+        assert command.rejection.limit in {broken, *ALSO_BROKEN_BY.get(broken, ())}, command.fallback_reason
 
 
 _controllers: dict[str, object] = {}
