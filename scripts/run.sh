@@ -8,9 +8,8 @@ set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=scripts/bootstrap.sh
 source "$WS/scripts/bootstrap.sh"
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"
-export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# shellcheck source=scripts/ros_domain.sh
+source "$WS/scripts/ros_domain.sh"
 scenario="${1:-wall_walking}"
 [[ $# -gt 0 ]] && shift
 echo "[run] main job: scenario $scenario in simulation (ROS_DOMAIN_ID=$ROS_DOMAIN_ID); a few minutes on 2 cores"

@@ -6,10 +6,9 @@ WS="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=scripts/bootstrap.sh
 source "$WS/scripts/bootstrap.sh"
 
-# DDS stays on loopback, in a domain of this run's own (0..101 are valid Fast DDS domains).
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"
-export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# DDS stays on loopback, in a domain no other run holds.
+# shellcheck source=scripts/ros_domain.sh
+source "$WS/scripts/ros_domain.sh"
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
 
 cd "$WS"
