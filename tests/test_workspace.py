@@ -46,6 +46,7 @@ JAZZY_PACKAGES = {
     "diagnostic_msgs",
     "rosgraph_msgs",
     "std_srvs",
+    "lifecycle_msgs",
     "action_msgs",
     "rclpy",
     "launch",

@@ -15,6 +15,7 @@
   <exec_depend>curtainbot_bags</exec_depend>
   <exec_depend>curtainbot_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>curtainbot_ros_tools</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>launch</exec_depend>

@@ -12,13 +12,13 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
-from std_srvs.srv import SetBool
 
 from curtainbot_bags.can_log import command_to_feedback, find_can_log, read_can_log
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
 from curtainbot_msgs.msg import JointCommand
+from curtainbot_ros_tools.lifecycle_client import LifecycleClient
 
 _runs = itertools.count()
 
@@ -39,9 +39,11 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
             "can_log_file": str(log),
             "heartbeat_timeout": 0.3,
             "feedback_timeout": 0.3,
-            "command_timeout": 0.1,
+            "command_timeout": 0.5,
         },
+        steady_clock=lambda: machine.controller.time,  # a stalled executor holds both back alike
     )
+    driver.configure_or_raise()
     probe = rclpy.create_node("bags_probe", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (machine, driver, probe):
@@ -59,15 +61,15 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
     probe.create_timer(0.005, command)  # the WBC's part, at 200 Hz
     try:
         assert spin_until(executor, lambda: bool(states), 5.0)
-        enable = probe.create_client(SetBool, "enable")
-        assert enable.wait_for_service(timeout_sec=5.0)
-        future = enable.call_async(SetBool.Request(data=True))
+        lifecycle = LifecycleClient(probe, "/hydraulics_driver")
+        assert spin_until(executor, lifecycle.is_ready, 5.0)
+        future = lifecycle.change_state("activate")  # the operator's enable
         assert spin_until(executor, future.done, 5.0) and future.result().success
         assert spin_until(executor, lambda: driver.core.machine.label == "ENABLED/ACTIVE", 5.0)
         started = time.time()
         spin_until(executor, lambda: False, 1.0)
     finally:
-        driver.buses.close()  # closes the log
+        driver.hold_and_close()  # closes the log
         executor.shutdown()
         for node in (probe, driver, machine):
             node.destroy_node()
@@ -80,13 +82,16 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
     timing = command_to_feedback(frames, len(robot.cylinders))
     assert sorted(timing) == list(range(30))
     latency = np.concatenate([t.latency[t.setpoint_time > started] for t in timing.values()])
-    # Both run at 200 Hz nominally; one Python executor on a loaded 2-core machine is slower.
+    # Both run at 200 Hz nominally; one Python executor on a loaded 2-core machine is slower, and
+    # after a stall the set-point token bucket (burst 2) sends pairs: the mean, not the median.
     for name in ("feedback_period", "setpoint_period"):
         periods = np.concatenate([getattr(t, name) for t in timing.values()])
-        assert 0.004 < np.median(periods) < 0.05, name
+        assert 0.002 < np.mean(periods) < 0.1, (name, np.mean(periods), np.percentile(periods, [5, 50, 95]))
     assert np.all(latency[np.isfinite(latency)] > 0.0) and np.isfinite(latency).mean() > 0.9
     # The definition, by brute force for one cylinder: the first feedback after each set-point.
     setpoints = frames.timestamp[frames.frame_id == 0x200 + 5]
     feedback = frames.timestamp[frames.frame_id == 0x300 + 5]
     expected = [min((f - s for f in feedback if f > s), default=np.nan) for s in setpoints]
     np.testing.assert_array_equal(timing[5].latency, expected)
+    np.testing.assert_array_equal(timing[5].setpoint_period, np.diff(setpoints))
+    np.testing.assert_array_equal(timing[5].feedback_period, np.diff(feedback))

@@ -1,4 +1,4 @@
-"""The operator of a simulated run: enables the driver, sends the scenario's goal to the
+"""The operator of a simulated run: activates the driver (its lifecycle), sends the scenario's goal to the
 planner's action, follows its feedback and the simulation's clock, and says how it ended.
 rclpy, in the scenario runner's process; it talks to the graph only through its interfaces."""
 
@@ -21,6 +21,7 @@ from curtainbot_bringup.fault_injection import Fault
 from curtainbot_msgs.action import InstallPanel, TurnInPlace
 from curtainbot_msgs.msg import DriverStatus, WbcStatus
 from curtainbot_planner.rotations import quaternion_from_rotation
+from curtainbot_ros_tools.lifecycle_client import LifecycleClient
 from curtainbot_sim.scenarios import Goal
 
 
@@ -45,7 +46,7 @@ class Outcome:
     result_received: bool = False  # False: no result came (a killed planner loses the goal)
 
 
-ENABLE_SERVICE = "enable"  # the driver's (std_srvs/SetBool)
+DRIVER_NODE = "/hydraulics_driver"  # a lifecycle node: activating it enables the axes
 ESTOP_SERVICE = "estop"  # the driver's (std_srvs/Trigger)
 VACUUM_LEAK_SERVICE = "/sim/vacuum_leak"  # the simulation's (std_srvs/SetBool: true opens a leak)
 
@@ -85,7 +86,7 @@ class Operator:
         self.node.create_subscription(Clock, "/clock", self._clock, 10)
         self.node.create_subscription(WbcStatus, "wbc_status", self._status, 10)
         self.node.create_subscription(DriverStatus, "driver_status", self._driver_status, 10)
-        self.enable_client = self.node.create_client(SetBool, ENABLE_SERVICE)
+        self.driver_lifecycle = LifecycleClient(self.node, DRIVER_NODE)
         self.estop_client = self.node.create_client(Trigger, ESTOP_SERVICE)
         self.leak_client = self.node.create_client(SetBool, VACUUM_LEAK_SERVICE)
         self.phase_started: dict[str, float] = {}  # phase -> sim time of its first feedback
@@ -120,12 +121,16 @@ class Operator:
         return future.result()
 
     def enable(self, check: Callable[[], None], timeout: float = 60.0) -> None:
-        """Wait until the graph is up and the WBC commands, then enable the driver."""
-        self._wait(self.enable_client.service_is_ready, timeout, "the driver's enable service", check)
+        """Wait until the graph is up and the WBC commands, then activate the driver (configured
+        at its start-up): the operator's enable."""
+        self._wait(self.driver_lifecycle.is_ready, timeout, "the driver's lifecycle services", check)
         self._wait(lambda: self.wbc_seen, timeout, "the WBC's first status", check)
-        response = self._call(self.enable_client.call_async(SetBool.Request(data=True)), timeout, "enable", check)
+        state = self._call(self.driver_lifecycle.get_state(), timeout, "the driver's lifecycle state", check)
+        if state.current_state.label != "inactive":
+            raise GraphError(f"the driver is {state.current_state.label}, not inactive (configured)")
+        response = self._call(self.driver_lifecycle.change_state("activate"), timeout, "activate", check)
         if not response.success:
-            raise GraphError(f"the driver refused to enable: {response.message}")
+            raise GraphError("the driver refused to activate (its log says why)")
 
     def wait_controlling(self, check: Callable[[], None], timeout: float = 120.0) -> None:
         """Until the WBC solves on fresh inputs (the planner streams targets, so it has the state) and

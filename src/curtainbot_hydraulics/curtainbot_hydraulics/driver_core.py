@@ -136,59 +136,6 @@ class HydraulicsDriverCore:
                     f"{100 * config.max_bus_load:.0f} %",
                 )
 
-    # Feedback state (the monitor's) ---------------------------------------------------------
-    @property
-    def extension(self) -> np.ndarray:
-        return self.monitor.extension
-
-    @property
-    def velocity(self) -> np.ndarray:
-        return self.monitor.velocity
-
-    @property
-    def pressure_a(self) -> np.ndarray:
-        return self.monitor.pressure_a
-
-    @property
-    def pressure_b(self) -> np.ndarray:
-        return self.monitor.pressure_b
-
-    @property
-    def axis_state(self) -> np.ndarray:
-        return self.monitor.axis_state
-
-    @property
-    def fault_code(self) -> np.ndarray:
-        return self.monitor.fault_code
-
-    @property
-    def feedback_time(self) -> np.ndarray:
-        return self.monitor.feedback_time
-
-    @property
-    def feedback_counter(self) -> np.ndarray:
-        return self.monitor.feedback_counter
-
-    @property
-    def feedback_repeats(self) -> np.ndarray:
-        return self.monitor.feedback_repeats
-
-    @property
-    def feedback_version(self) -> int:
-        return self.monitor.version
-
-    @property
-    def heartbeat_time(self) -> list[float | None]:
-        return self.monitor.heartbeat_time
-
-    @property
-    def latest(self) -> CylinderSetpoints | None:
-        return self.scheduler.latest
-
-    @property
-    def setpoint_extension(self) -> np.ndarray:
-        return self.scheduler.extension
-
     # Inputs ------------------------------------------------------------------------------
     def handle_frame(self, channel: int, frame_id: int, data: bytes, now: float) -> None:
         """Decode one received frame; nothing raises (bad frames are counted and ignored)."""
@@ -376,6 +323,11 @@ class HydraulicsDriverCore:
         self._event(OK, f"disable: {result.reason}")
         return result, self._control_frames_if_changed(now)
 
+    def request_hold(self, now: float) -> tuple[Transition, list[OutFrame]]:
+        result = self.machine.request_hold(now)
+        self._event(OK, f"hold: {result.reason}")
+        return result, self._control_frames_if_changed(now)
+
     def request_estop(self, now: float, source: str = "service") -> tuple[Transition, list[OutFrame]]:
         """Latch the e-stop (a fault ESTOP from `source`); the e-stop frames go out at once, on every channel."""
         result = self.machine.request_estop(Fault(FaultKind.ESTOP, source, f"e-stop requested by {source}", now), now)
@@ -460,9 +412,9 @@ class HydraulicsDriverCore:
 
         Evaluated (and a refusal reported, once per episode) only while an activation is pending."""
         latest = self.scheduler.latest
-        if not (self.machine.wants_activation and fresh) or latest is None or np.any(np.isnan(self.extension)):
+        if not (self.machine.wants_activation and fresh) or latest is None or np.any(np.isnan(self.monitor.extension)):
             return False
-        error = np.abs(latest.extension - self.extension)
+        error = np.abs(latest.extension - self.monitor.extension)
         worst = int(np.argmax(error))
         if error[worst] > self.config.max_activation_error:
             self.stats["activation_refused"] += 1
@@ -518,9 +470,8 @@ class HydraulicsDriverCore:
         result = None
         if self.has_complete_feedback():
             try:
-                result = self.mapping.compute_joint_feedback(
-                    self.extension, self.velocity, self.pressure_a, self.pressure_b
-                )
+                m = self.monitor
+                result = self.mapping.compute_joint_feedback(m.extension, m.velocity, m.pressure_a, m.pressure_b)
             except ModelError as error:
                 self.stats["feedback_mapping_errors"] += 1
                 self.last_rejection = f"feedback mapping failed: {error}"

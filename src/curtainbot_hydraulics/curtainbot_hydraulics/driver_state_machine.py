@@ -6,6 +6,7 @@ CiA 408 device states as the PC requests them (DeviceCommand), with the resume r
     ENABLED/HOLD (armed) --fresh commands near the measured position--> ENABLED/ACTIVE
     ENABLED/ACTIVE --watchdog: no fresh command--> ENABLED/HOLD (enable_required)
     ENABLED/HOLD (enable_required) --enable--> ENABLED/HOLD (armed)
+    ENABLING / ENABLED --hold (the node deactivated)--> ENABLED/HOLD (enable_required)
     ENABLING / ENABLED --disable--> STOPPING --stopping_time--> DISABLED
     any --fault--> FAULT (latched)          any --e-stop--> ESTOP (latched)
     FAULT / ESTOP --reset--> DISABLED       (then enable again: HOLD first, never straight to motion)
@@ -53,6 +54,7 @@ class Cause(Enum):
     HOLDING = "holding"  # ENABLING -> ENABLED/HOLD
     ACTIVATED = "activated"  # ENABLED/HOLD -> ENABLED/ACTIVE
     WATCHDOG = "watchdog"  # ENABLED/ACTIVE -> ENABLED/HOLD
+    HOLD = "hold"  # requested: ENABLED -> ENABLED/HOLD (enable_required)
     STOPPED = "stopped"  # STOPPING -> DISABLED
 
 
@@ -106,6 +108,18 @@ class DriverStateMachine:
             self._enter(DriverState.STOPPING, now)
             return self._result(before, True, "stopping: HOLD, then DISABLE", Cause.DISABLE)
         return self._refuse(f"nothing to disable in {self.state.name}", ok=True)
+
+    def request_hold(self, now: float) -> Transition:
+        """HOLD and disarmed (the loads stay carried; resuming needs an enable), from ENABLING / ENABLED."""
+        if self.state not in (DriverState.ENABLING, DriverState.ENABLED):
+            return self._refuse(f"nothing to hold in {self.state.name}", ok=True)
+        if self.state == DriverState.ENABLED and self.holding and not self.armed:
+            return self._refuse("already holding", ok=True)
+        before = self._snapshot()
+        self.holding = True
+        self.armed = False
+        self.changes += 1
+        return self._result(before, True, "holding on request; enable to resume", Cause.HOLD)
 
     def request_estop(self, fault: Fault, now: float) -> Transition:
         before = self._snapshot()

@@ -89,7 +89,7 @@ def spin_with_driver(
     finally:
         for node in nodes:
             if isinstance(node, HydraulicsDriverNode):
-                node.shutdown()
+                node.hold_and_close()
         for node in reversed(nodes):
             node.destroy_node()
         if rclpy.ok():

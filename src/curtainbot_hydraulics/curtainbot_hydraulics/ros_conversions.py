@@ -43,19 +43,19 @@ class CylinderStatesMessage:
         self.msg.cylinders = [CylinderState(name=spec.name, joint=spec.joint) for spec in core.robot.cylinders]
 
     def update(self, force: np.ndarray, stamp) -> CylinderStates:
-        core, msg = self.core, self.msg
+        core, monitor, msg = self.core, self.core.monitor, self.msg
         msg.header.stamp = stamp
         rows = zip(
             msg.cylinders,
-            core.extension.tolist(),
-            (core.extension + self.retracted).tolist(),
-            core.velocity.tolist(),
-            core.pressure_a.tolist(),
-            core.pressure_b.tolist(),
+            monitor.extension.tolist(),
+            (monitor.extension + self.retracted).tolist(),
+            monitor.velocity.tolist(),
+            monitor.pressure_a.tolist(),
+            monitor.pressure_b.tolist(),
             np.asarray(force, dtype=float).tolist(),
-            (core.setpoint_extension + self.retracted).tolist(),
-            core.axis_state.tolist(),
-            core.fault_code.tolist(),
+            (core.scheduler.extension + self.retracted).tolist(),
+            monitor.axis_state.tolist(),
+            monitor.fault_code.tolist(),
             strict=True,
         )
         for state, extension, length, velocity, p_a, p_b, f, setpoint, axis_state, fault_code in rows:

@@ -100,6 +100,8 @@ def main(args=None) -> None:
     def add_nodes(nodes: list) -> None:
         nodes.append(SimulatedMachineNode())
         nodes.append(HydraulicsDriverNode())
+        if nodes[-1].get_parameter("autoconfigure").value:
+            nodes[-1].configure_or_raise()
 
     spin_with_driver("hydraulics_sim", add_nodes, (HydraulicsError,), args)
 

@@ -77,14 +77,14 @@ def test_driver_handle_frames_equals_handle_frame(closed_loop) -> None:
     loop.sim.state[7] = AxisState.FAULT
     frames += loop.sim.advance(0.005)
     for core in (batched, single):
-        core.feedback_repeats[:] = 0
+        core.monitor.feedback_repeats[:] = 0
     t = loop.t + 0.01
     batched.handle_frames(frames, t)
     for frame in frames:
         single.handle_frame(*frame, t)
     for name in ("extension", "velocity", "pressure_a", "pressure_b", "axis_state", "feedback_counter",
                  "feedback_repeats", "feedback_time"):  # fmt: skip
-        np.testing.assert_array_equal(getattr(batched, name), getattr(single, name), err_msg=name)
+        np.testing.assert_array_equal(getattr(batched.monitor, name), getattr(single.monitor, name), err_msg=name)
     assert batched.channel_stats == single.channel_stats
     assert batched.machine.faults == single.machine.faults and batched.machine.faults
     corrupt = [(c, i, d[:-1] + bytes((d[-1] ^ 1,))) if i == feedback[4][1] else (c, i, d) for c, i, d in frames]
@@ -128,7 +128,7 @@ def test_vectorized_joint_positions_match_the_geometry(closed_loop) -> None:
     loop = closed_loop()
     loop.run(0.1)
     mapping = loop.core.mapping
-    lengths = loop.core.extension + mapping.cylinders.retracted_length
+    lengths = loop.core.monitor.extension + mapping.cylinders.retracted_length
     np.testing.assert_allclose(
         mapping.joint_positions(lengths), mapping.cylinders.joint_positions(lengths), rtol=0, atol=1e-12
     )

@@ -229,10 +229,10 @@ def test_bad_commands_are_rejected_and_change_nothing(closed_loop, robot, mutate
     loop = closed_loop()
     loop.enable()
     names, q = mutate(list(robot.joint_names), loop.core.joint_feedback().position)
-    before = loop.core.latest
+    before = loop.core.scheduler.latest
     with pytest.raises(CommandRejectedError):
         loop.core.handle_command(names, q, [], [], loop.t)
-    assert loop.core.latest is before and loop.core.stats["rejected_commands"] == 1
+    assert loop.core.scheduler.latest is before and loop.core.stats["rejected_commands"] == 1
     assert loop.core.diagnostics(loop.t)[0].values["last_rejection"]
 
 

@@ -9,6 +9,7 @@ import time
 import can
 import numpy as np
 import pytest
+import rclpy.parameter
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
@@ -19,11 +20,14 @@ from std_srvs.srv import SetBool, Trigger
 
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
+from curtainbot_hydraulics.exceptions import HydraulicsConfigError
 from curtainbot_hydraulics.faults import FaultKind
 from curtainbot_hydraulics.simulated_controller import ControllerTiming
 from curtainbot_hydraulics.simulated_machine import SimulatedMachineNode
+from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_model.cylinder_geometry import CylinderGeometry
 from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
+from curtainbot_ros_tools.lifecycle_client import LifecycleClient
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
 
@@ -45,10 +49,12 @@ class Sniffer(can.Listener):
 
 
 class Machine:
-    def __init__(self, context, channels, **parameters) -> None:
+    def __init__(self, context, channels, configure: bool = True, **parameters) -> None:
         self.context = context
-        # Supervision timeouts with room for a shared, loaded test machine (2 cores, 3 suites):
-        # one executor thread runs the driver, the simulated machine and the probe.
+        # One executor thread runs the driver, the simulated machine and the probe; on a loaded
+        # machine it stalls for tenths of a second. The driver supervises on the simulated
+        # machine's time (as in the `machine` process), which a stall holds back as it holds back
+        # the controllers, so a stall is not a lost heartbeat; the timeouts leave room on top.
         config = {
             "channels": list(channels),
             # A watchdog HOLD now waits for an operator enable, so a test that is not about the
@@ -63,7 +69,11 @@ class Machine:
         sim_config = DriverConfig(channels=tuple(channels))
         timing = ControllerTiming(pc_heartbeat_timeout=0.3, setpoint_timeout=0.15)
         self.sim = SimulatedMachineNode(context=context, config=sim_config, timing=timing)
-        self.driver = HydraulicsDriverNode(context=context, parameter_overrides=config)
+        self.driver = HydraulicsDriverNode(
+            context=context, parameter_overrides=config, steady_clock=lambda: self.sim.controller.time
+        )
+        if configure:
+            self.driver.configure_or_raise()
         self.probe = __import__("rclpy").create_node("probe", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         for node in (self.sim, self.driver, self.probe):
@@ -80,11 +90,13 @@ class Machine:
             "estop": self.probe.create_client(Trigger, "estop"),
             "reset_faults": self.probe.create_client(Trigger, "reset_faults"),
         }
+        self.lifecycle = LifecycleClient(self.probe, "/hydraulics_driver")
         self.status: list[DriverStatus] = []
         reliable = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.probe.create_subscription(DriverStatus, "driver_status", self.status.append, reliable)
         self.clients["suction"] = self.probe.create_client(SetBool, "suction")
         self.target: np.ndarray | None = None
+        self.joint_names = list(load_robot_config(default_config_path()).joint_names)
         self.stamp_offset = 0.0  # [s] added to the commands' stamps
         self.command_timer = self.probe.create_timer(0.01, self._publish_command)
         self.sniffer = Sniffer()
@@ -112,7 +124,7 @@ class Machine:
         msg = JointCommand()
         stamp = self.probe.get_clock().now() + Duration(nanoseconds=round(self.stamp_offset * 1e9))
         msg.header.stamp = stamp.to_msg()
-        msg.name = list(self.driver.core.robot.joint_names)
+        msg.name = self.joint_names
         msg.position = self.target.tolist()
         msg.velocity = [0.0] * 24
         msg.effort = [0.0] * 24
@@ -128,6 +140,18 @@ class Machine:
         assert spin_until(self.executor, future.done, 5.0)
         return future.result()
 
+    def transition(self, name: str) -> bool:
+        """A lifecycle transition over DDS, as `ros2 lifecycle set`; whether it succeeded."""
+        assert self.spin(5.0, self.lifecycle.is_ready)
+        future = self.lifecycle.change_state(name)
+        assert spin_until(self.executor, future.done, 5.0)
+        return future.result().success
+
+    def lifecycle_state(self) -> str:
+        future = self.lifecycle.get_state()
+        assert spin_until(self.executor, future.done, 5.0)
+        return future.result().current_state.label
+
     def state(self) -> str:
         return self.driver.core.machine.label
 
@@ -137,8 +161,7 @@ class Machine:
     def enable_and_follow(self) -> None:
         assert self.spin(3.0, lambda: len(self.joint_states) > 0), "no joint_states from the feedback"
         self.target = self.measured()
-        response = self.call("enable", SetBool.Request(data=True))
-        assert response.success, response.message
+        assert self.transition("activate"), self.driver.core.machine.faults
         assert self.spin(3.0, lambda: self.state() == "ENABLED/ACTIVE"), (self.state(), self.driver.core.machine.faults)
 
     def last_diagnostic(self, name: str):
@@ -224,8 +247,12 @@ def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
     requested = time.time()
     response = m.call("estop", Trigger.Request())
     assert response.success
-    estops = [f for f in m.sniffer.since(requested) if f[2] == 0x010]
-    assert len({f[1] for f in estops}) == 3, "an e-stop frame on every channel"
+
+    def estops():  # the sniffer's notifier threads deliver them a moment later on a loaded machine
+        return [f for f in m.sniffer.since(requested) if f[2] == 0x010]
+
+    assert m.spin(2.0, lambda: len({f[1] for f in estops()}) == 3), "an e-stop frame on every channel"
+    estops = estops()
     # From the request reaching the driver to the frames on the bus: well within one period.
     assert max(f[0] for f in estops[:3]) - m.driver.estop_received_at < m.driver.config.setpoint_period
     assert max(f[0] for f in estops[:3]) - requested < 0.5  # including the DDS round trip of a loaded machine
@@ -288,8 +315,7 @@ def test_malformed_frames_and_bad_commands_leave_the_node_running(machine, chann
             if m.spin(0.2, lambda rejected=rejected: m.driver.core.stats["rejected_commands"] > rejected):
                 break
     count = len(m.joint_states)
-    m.spin(1.0)
-    assert len(m.joint_states) > count + 20, "still publishing"
+    assert m.spin(5.0, lambda: len(m.joint_states) > count + 20), "still publishing"
     assert m.state() == "ENABLED/ACTIVE"
     stats = m.driver.core.channel_stats[0]
     assert stats["unknown_ids"] >= 3 and stats["malformed"] >= 1
@@ -397,10 +423,12 @@ def test_suction_service_and_gripper_status(machine) -> None:
 
 def test_services_answer_under_the_nodes_private_names_too(machine) -> None:
     m = machine()
-    assert m.spin(3.0, lambda: len(m.joint_states) > 0)
-    m.target = m.measured()
+    m.enable_and_follow()
     client = m.probe.create_client(SetBool, "/hydraulics_driver/enable")
     assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(SetBool.Request(data=False))
+    assert m.spin(5.0, future.done) and future.result().success
+    assert m.spin(3.0, lambda: m.state() == "DISABLED"), "disable: STOPPING (HOLD), then DISABLED"
     future = client.call_async(SetBool.Request(data=True))
     assert m.spin(5.0, future.done) and future.result().success
     assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE")
@@ -409,3 +437,80 @@ def test_services_answer_under_the_nodes_private_names_too(machine) -> None:
     future = estop.call_async(Trigger.Request())
     assert m.spin(5.0, future.done) and future.result().success
     assert m.state() == "ESTOP"
+
+
+def _driver_frames(m: Machine, since: float) -> list:
+    """The PC's frames (control, set-points) seen on the bus since `since`."""
+    return [f for f in m.sniffer.since(since) if f[2] == 0x100 or 0x200 <= f[2] < 0x21E]
+
+
+def test_the_lifecycle_configures_activates_deactivates_and_cleans_up(machine) -> None:
+    """Over DDS, as `ros2 lifecycle set` does: nothing on the bus until configured; states but no
+    motion while inactive; activate enables, deactivate holds, cleanup closes the buses."""
+    m = machine(configure=False)
+    assert m.lifecycle_state() == "unconfigured"
+    start = time.time()
+    m.spin(0.5)
+    assert not m.joint_states and not _driver_frames(m, start), "nothing published or sent unconfigured"
+
+    assert m.transition("configure")
+    assert m.lifecycle_state() == "inactive"
+    assert m.spin(3.0, lambda: len(m.joint_states) > 0), "inactive: the feedback is published"
+    m.target = m.measured()
+    m.spin(0.5)
+    assert m.state() == "DISABLED" and m.driver.core.stats["commands_while_inactive"] > 0
+    refused = m.call("enable", SetBool.Request(data=True))
+    assert not refused.success and "inactive" in refused.message
+    params = m.driver.set_parameters([rclpy.parameter.Parameter("command_timeout", value=0.4)])
+    assert not params[0].successful, "parameters are read at configure"
+
+    assert m.transition("activate")
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE"), m.driver.core.machine.faults
+    moving = time.time()
+    assert m.spin(1.0, lambda: any(0x200 <= f[2] < 0x21E for f in m.sniffer.since(moving)))
+
+    assert m.transition("deactivate")
+    assert m.lifecycle_state() == "inactive" and m.state() == "ENABLED/HOLD"
+    assert m.driver.core.machine.enable_required
+    m.spin(0.2)
+    held = time.time()
+    m.spin(0.5)
+    assert not [f for f in m.sniffer.since(held) if 0x200 <= f[2] < 0x21E], "no set-points while inactive"
+    assert m.state() == "ENABLED/HOLD", "fresh commands do not resume an inactive driver"
+    assert m.transition("activate"), "activate resumes from the hold"
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE")
+
+    assert m.transition("deactivate") and m.transition("cleanup")
+    assert m.lifecycle_state() == "unconfigured" and m.driver.core is None
+    m.spin(0.2)
+    closed = time.time()
+    m.spin(0.5)
+    assert not _driver_frames(m, closed), "the buses are closed"
+    params = m.driver.set_parameters([rclpy.parameter.Parameter("command_timeout", value=0.4)])
+    assert params[0].successful, "unconfigured: parameters can be set"
+    assert m.transition("configure")
+    assert m.driver.config.command_timeout == 0.4
+    count = len(m.joint_states)
+    assert m.spin(3.0, lambda: len(m.joint_states) > count), "configured again"
+
+    assert m.transition("shutdown")
+    assert m.lifecycle_state() == "finalized" and m.driver.core is None
+
+
+def test_activate_is_refused_while_a_fault_is_latched(machine) -> None:
+    m = machine()
+    assert m.spin(3.0, lambda: len(m.joint_states) > 0)
+    assert m.call("estop", Trigger.Request()).success
+    assert not m.transition("activate")
+    assert m.lifecycle_state() == "inactive" and m.state() == "ESTOP"
+    assert m.call("reset_faults", Trigger.Request()).success
+    m.target = m.measured()
+    assert m.transition("activate")
+    assert m.spin(3.0, lambda: m.state() == "ENABLED/ACTIVE"), m.driver.core.machine.faults
+
+
+def test_a_bad_parameter_fails_configure_with_its_name(machine) -> None:
+    m = machine(configure=False, setpoint_rate=-5.0)
+    with pytest.raises(HydraulicsConfigError, match="setpoint_rate"):
+        m.driver.configure_or_raise()
+    assert m.lifecycle_state() == "unconfigured" and m.driver.core is None

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -123,6 +124,28 @@ def test_first_enable_activates_and_a_watchdog_hold_needs_an_enable(closed_loop)
     assert loop.run(0.1, lambda: loop.core.machine.label == "ENABLED/ACTIVE")
 
 
+def test_a_requested_hold_keeps_the_loads_and_resumes_only_on_an_enable(closed_loop) -> None:
+    """The node's deactivate: HOLD from ACTIVE latches each axis's force feed-forward on the controller."""
+    loop = closed_loop()
+    loop.enable()
+    names, q, qd, _ = loop.command(loop.t)
+    tau = np.linspace(-400.0, 400.0, 24)  # [N m] a load on every joint
+    loop.command = lambda t: (names, q, qd, tau)
+    loop.run(0.1)
+    carried = loop.sim.force_ff.copy()
+    assert np.all(np.abs(carried[np.abs(carried) > 0]) > 1.0) and np.count_nonzero(carried) >= 20
+    result, frames = loop.core.request_hold(loop.t)
+    assert (result.ok, result.cause, result.from_active, result.to_active) == (True, Cause.HOLD, True, False)
+    loop.deliver(frames)
+    loop.run(0.5)  # fresh commands go on
+    assert loop.core.machine.label == "ENABLED/HOLD" and loop.core.machine.enable_required
+    assert all(s == AxisState.HOLD for s in loop.sim.axis_states())
+    np.testing.assert_array_equal(loop.sim.hold_force, carried)
+    assert loop.core.request_hold(loop.t)[0].cause == Cause.REQUEST, "a second hold changes nothing"
+    loop.deliver(loop.core.request_enable(loop.t)[1])
+    assert loop.run(0.1, lambda: loop.core.machine.label == "ENABLED/ACTIVE")
+
+
 def test_activation_refused_is_never_reported_while_active(closed_loop) -> None:
     loop = closed_loop()
     loop.enable()
@@ -136,12 +159,13 @@ def test_stale_and_future_commands_are_rejected_once_per_episode(closed_loop, ro
     loop.enable()
     core = loop.core
     names, q = list(robot.joint_names), core.joint_feedback().position
-    before = core.latest
+    before = core.scheduler.latest
     core.events.clear()
     for age in (0.021, 0.5, 1000.0, -0.0051, -1000.0, float("nan")):
         with pytest.raises(StaleCommandError):
             core.handle_command(names, q, [], [], loop.t, age)
-    assert core.latest is before and core.stats["stale_commands"] == 6 and core.stats["rejected_commands"] == 6
+    assert core.scheduler.latest is before
+    assert core.stats["stale_commands"] == 6 and core.stats["rejected_commands"] == 6
     core.handle_command(names, q, [], [], loop.t, 0.0199)
     core.handle_command(names, q, [], [], loop.t, -0.0049)
     lines = [(level, text) for level, text in core.events if "joint_commands" in text]
@@ -253,7 +277,7 @@ def test_suction_off_only_while_active_and_never_sent_otherwise(closed_loop) -> 
     early = loop.core.gripper.request(False, DriverState.ENABLED, True, False, loop.t)
     assert not early.ok and "ACTIVE" in early.reason, "not before the controller's axes are ACTIVE (it would refuse)"
     arm_axes = loop.sim.channel_of == loop.core.gripper.channel
-    assert loop.run(0.1, lambda: all(loop.core.axis_state[arm_axes] == AxisState.ACTIVE))
+    assert loop.run(0.1, lambda: all(loop.core.monitor.axis_state[arm_axes] == AxisState.ACTIVE))
     result, frames = loop.core.request_suction(False, loop.t)
     assert result.ok and [_suction(loop, f) for f in frames] == [SuctionCommand.OFF], "at once on the change"
     loop.deliver(frames)

@@ -278,9 +278,10 @@ def machine_nodes(context=None, **driver_arguments) -> tuple[Node, SimulationNod
         **driver_arguments,
     )
     try:
+        driver.configure_or_raise()  # the machine's buses open; activating stays the operator's
         simulation.append(SimulationNode(driver.config, context=context, on_frames_sent=driver.take_feedback))
     except Exception:
-        driver.shutdown()
+        driver.hold_and_close()
         driver.destroy_node()
         raise
     return driver, simulation[0]

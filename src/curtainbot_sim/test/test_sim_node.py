@@ -43,7 +43,7 @@ def machine_process():
     finally:
         executor.shutdown(timeout_sec=2.0)
         thread.join(timeout=5.0)
-        driver.shutdown()
+        driver.hold_and_close()
         simulation.destroy_node()
         driver.destroy_node()
         rclpy.shutdown(context=context)
