@@ -49,6 +49,7 @@ JAZZY_PACKAGES = {
     "lifecycle_msgs",
     "action_msgs",
     "rclpy",
+    "ament_index_python",
     "launch",
     "launch_ros",
     "ros2launch",

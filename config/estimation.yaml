@@ -1,0 +1,30 @@
+# The base estimator (curtainbot_estimation): an error-state EKF with IMU propagation, gyro and
+# accelerometer bias states and the stance feet measured by leg kinematics. Plain YAML read by
+# curtainbot_estimation.estimation_config (the node takes its path as parameter
+# `estimation_config`). SI units; every number is our choice for an industrial MEMS IMU on a
+# ~1.3 t hydraulic hexapod unless it says where it comes from.
+noise:                        # continuous-time densities, and the start's standard deviations
+  gyro_noise: 1.0e-4          # [rad/s/sqrt(Hz)] angle random walk; the MEMS class's 0.2 deg/sqrt(h) is 5.8e-5, with margin for vibration
+  accel_noise: 1.0e-3         # [m/s^2/sqrt(Hz)] velocity random walk (0.05 m/s/sqrt(h) is 8.3e-4)
+  gyro_bias_walk: 1.0e-6      # [rad/s^2/sqrt(Hz)] bias instability (5 deg/h) as a random walk
+  accel_bias_walk: 1.0e-5     # [m/s^3/sqrt(Hz)]
+  foot_walk: 1.0e-3           # [m/sqrt(s)] how far a stance foot may creep on the ground
+  foot_kinematics: 2.0e-3     # [m] a foot point's kinematic model error per axis (link lengths +-3 mm, joint zeros)
+  initial_tilt: 0.02          # [rad] roll / pitch before the first kinematics update (the levelling's accelerometer bias: 1 mg = 1 mrad)
+  initial_velocity: 0.01      # [m/s] standing at start
+  initial_gyro_bias: 5.0e-4   # [rad/s] turn-on bias after the start-up's averaging
+  initial_accel_bias: 0.02    # [m/s^2] 2 mg
+  slip_gate: 0.999            # [-] chi-square probability of a stance foot's innovation (3 dof); beyond: a slip, re-anchored
+contact:                      # vertical support force from the joint efforts, F = -J^-T tau
+  stance_on: 800.0            # [N] contact while scheduled stance; a standing leg carries 1.3-2.4 kN
+  swing_on: 1500.0            # [N] while scheduled swing (an early touchdown); a swing leg's own weight reads ~300 N
+  off_fraction: 0.5           # [-] contact ends below this fraction of the threshold
+estimator:
+  imu_rpy: [0.0, 0.0, 0.0]    # [rad] the IMU's axes in base_link (roll, pitch, yaw); the IMU at base_link's origin
+  joint_sigma: 1.0e-4         # [rad] joint angle noise: the transducers' 10 um over ~0.1 m lever arms
+  init_duration: 0.2          # [s] of IMU samples standing still: levelling and the gyro's turn-on bias
+  max_imu_gap: 0.05           # [s] a longer gap is not integrated: re-initialise (the machine must stand)
+  imu_timeout: 0.05           # [s] no IMU sample this long: the estimate is invalid
+  joint_timeout: 0.05         # [s] no joint state this long: invalid
+  max_position_sigma: 0.05    # [m] beyond: invalid
+  max_tilt_sigma: 0.02        # [rad] beyond: invalid

@@ -1,0 +1,1 @@
+"""CurtainBot state estimation: the base state from what the machine measures."""

@@ -1,0 +1,204 @@
+"""The base estimator: IMU samples, joint states and the gait's contact schedule in, the base's
+pose and twist in odom out, with covariances and a validity verdict. ROS-free; the node feeds
+it messages in their arrival order.
+
+Start-up: the machine stands still for `init_duration` of IMU samples. Their mean specific
+force levels the base (roll, pitch) and their mean rate is the gyro's turn-on bias; heading
+and the horizontal position are given (odom's origin and heading: the operator's or the
+scenario's start pose), the height follows from the feet standing on the ground plane z = 0.
+Then every IMU sample propagates the EKF, and every joint state moves the rolling feet,
+detects contact and updates the EKF with the stance feet (the state at the latest IMU sample:
+at most one IMU period, 5 ms at 200 Hz, between the two).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from curtainbot_estimation.base_ekf import THETA, BaseEkf, EkfNoise, FootUpdate
+from curtainbot_estimation.contact import ContactDetector, ContactThresholds
+from curtainbot_estimation.leg_odometry import LegOdometry
+from curtainbot_model.config import RobotConfig
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """config/estimation.yaml."""
+
+    noise: EkfNoise = field(default_factory=EkfNoise)
+    contact: ContactThresholds = field(default_factory=ContactThresholds)
+    imu_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [rad] IMU axes in base_link
+    joint_sigma: float = 1.0e-4  # [rad] a joint angle's noise from its cylinder's transducer
+    init_duration: float = 0.2  # [s] of IMU samples standing still before the filter starts
+    max_imu_gap: float = 0.05  # [s] a longer gap is not integrated: the state is invalid until re-initialised
+    imu_timeout: float = 0.05  # [s] no IMU sample this long: invalid
+    joint_timeout: float = 0.05  # [s] no joint state this long: invalid (the IMU alone drifts)
+    max_position_sigma: float = 0.05  # [m] beyond: invalid
+    max_tilt_sigma: float = 0.02  # [rad] beyond: invalid
+
+    def validate(self) -> EstimatorConfig:
+        for name in ("joint_sigma", "init_duration", "max_imu_gap", "imu_timeout", "joint_timeout"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"estimation.{name} must be > 0, got {getattr(self, name)}")
+        self.contact.validate()
+        return self
+
+
+@dataclass(frozen=True)
+class BaseEstimate:
+    stamp: float  # [s] of the latest IMU sample
+    position: np.ndarray  # [m] base_link in odom
+    rotation: np.ndarray  # odom <- base_link
+    linear_velocity: np.ndarray  # [m/s] in base_link axes (nav_msgs/Odometry's twist frame)
+    angular_velocity: np.ndarray  # [rad/s] in base_link axes
+    pose_covariance: np.ndarray  # 6x6: position in odom, rotation error in base axes
+    twist_covariance: np.ndarray  # 6x6
+    in_contact: np.ndarray  # bool (6,)
+    valid: bool
+    problems: tuple[str, ...]  # why not valid, for diagnostics ("" when valid)
+
+
+class BaseEstimator:
+    def __init__(self, config: EstimatorConfig, robot: RobotConfig, start_xy_yaw=(0.0, 0.0, 0.0)) -> None:
+        self.config = config.validate()
+        self.legs = LegOdometry(robot)
+        self.ekf = BaseEkf(config.noise, len(self.legs.legs))
+        self.contact = ContactDetector(config.contact, len(self.legs.legs))
+        self.imu_rotation = pin.rpy.rpyToMatrix(*config.imu_rpy)  # base <- imu
+        self.start = tuple(float(v) for v in start_xy_yaw)
+        self.scheduled_stance: np.ndarray | None = None
+        self.initialized = False
+        self._init_samples: list[tuple[np.ndarray, np.ndarray]] = []
+        self._init_started: float | None = None
+        self.last_imu: float | None = None
+        self.last_joints: float | None = None
+        self.last_feet: np.ndarray | None = None  # (6, 3) base_link, the latest joint state's
+        self.last_update: FootUpdate | None = None
+        self.gap_problem = ""
+        self.counts = {"imu": 0, "joints": 0, "imu_gaps": 0, "rejected_feet": 0, "out_of_order": 0}
+
+    # Inputs --------------------------------------------------------------------------------
+    def on_imu(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> None:
+        """One IMU sample, in the IMU's axes [rad/s], [m/s^2] (specific force)."""
+        gyro = self.imu_rotation @ np.asarray(gyro, dtype=float)
+        accel = self.imu_rotation @ np.asarray(accel, dtype=float)
+        if self.last_imu is not None and stamp <= self.last_imu:
+            self.counts["out_of_order"] += 1
+            return
+        self.counts["imu"] += 1
+        previous, self.last_imu = self.last_imu, stamp
+        if not self.initialized:
+            self._collect(stamp, gyro, accel)
+            return
+        dt = stamp - previous
+        if dt > self.config.max_imu_gap:
+            self.counts["imu_gaps"] += 1
+            self.gap_problem = f"IMU gap of {dt:.3f} s (max_imu_gap {self.config.max_imu_gap} s): re-initialising"
+            self._restart(stamp, gyro, accel)
+            return
+        self.ekf.propagate(gyro, accel, dt)
+
+    def on_schedule(self, stance: np.ndarray) -> None:
+        """The planner's contact schedule (swing_foot_targets' in_contact, leg order)."""
+        self.scheduled_stance = np.asarray(stance, dtype=bool)
+
+    def on_joints(self, stamp: float, q: np.ndarray, qd: np.ndarray, effort: np.ndarray) -> FootUpdate | None:
+        """A joint state (robot order): rolling feet moved, contact detected, stance feet measured."""
+        self.counts["joints"] += 1
+        q = np.asarray(q, dtype=float)
+        previous, self.last_joints = self.last_joints, stamp
+        self.last_feet = self.legs.foot_positions(q)
+        if not self.initialized:
+            return None
+        ekf = self.ekf
+        if previous is not None and stamp > previous:
+            rolling = self.legs.rolling_velocities(q, qd, ekf.rotation, ekf.angular_velocity)
+            ekf.move_feet(rolling * (stamp - previous))
+        forces = self.legs.support_forces(q, effort) @ ekf.rotation.T  # in odom
+        in_contact = self.contact.update(forces[:, 2], self.scheduled_stance)
+        covariances = self.legs.foot_covariances(q, self.config.joint_sigma)
+        self.last_update = ekf.update_feet(self.last_feet, covariances, in_contact)
+        self.counts["rejected_feet"] += int(self.last_update.rejected.sum())
+        return self.last_update
+
+    # Start-up ------------------------------------------------------------------------------
+    def _collect(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> None:
+        if self._init_started is None:
+            self._init_started = stamp
+        self._init_samples.append((gyro, accel))
+        if stamp - self._init_started >= self.config.init_duration and self.last_feet is not None:
+            self._initialize()
+
+    def _restart(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> None:
+        """After an IMU gap the state is lost: level again from fresh samples, keeping the pose's
+        heading and horizontal position as the new start."""
+        if self.initialized:
+            yaw = math.atan2(self.ekf.rotation[1, 0], self.ekf.rotation[0, 0])
+            self.start = (float(self.ekf.position[0]), float(self.ekf.position[1]), yaw)
+        self.initialized = False
+        self._init_samples = []
+        self._init_started = None
+        self._collect(stamp, gyro, accel)
+
+    def _initialize(self) -> None:
+        gyro = np.mean([g for g, _ in self._init_samples], axis=0)
+        accel = np.mean([a for _, a in self._init_samples], axis=0)
+        x, y, yaw = self.start
+        rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw) @ level(accel)
+        feet_in_odom = self.last_feet @ rotation.T
+        z = float(np.mean(self.legs.foot_radius - feet_in_odom[:, 2]))  # feet on the ground plane z = 0
+        self.ekf.initialize(rotation, np.array([x, y, z]))
+        self.ekf.gyro_bias = gyro  # standing still: the mean rate is the turn-on bias
+        self.contact.in_contact[:] = False
+        self.initialized = True
+        self.gap_problem = ""
+        self._init_samples = []
+
+    # Output --------------------------------------------------------------------------------
+    def estimate(self, now: float) -> BaseEstimate | None:
+        """The state at the latest IMU sample, judged at `now` [s] (None before start-up)."""
+        if not self.initialized:
+            return None
+        ekf, c = self.ekf, self.config
+        problems = []
+        if self.gap_problem:
+            problems.append(self.gap_problem)
+        if now - self.last_imu > c.imu_timeout:
+            problems.append(f"no IMU sample for {now - self.last_imu:.3f} s (imu_timeout {c.imu_timeout} s)")
+        if self.last_joints is None or now - self.last_joints > c.joint_timeout:
+            age = math.inf if self.last_joints is None else now - self.last_joints
+            problems.append(f"no joint state for {age:.3f} s (joint_timeout {c.joint_timeout} s)")
+        position_sigma = math.sqrt(np.linalg.eigvalsh(ekf.covariance[3:6, 3:6]).max())
+        if position_sigma > c.max_position_sigma:
+            problems.append(f"position sigma {position_sigma:.4f} m > max_position_sigma {c.max_position_sigma} m")
+        tilt = ekf.rotation @ ekf.covariance[THETA, THETA] @ ekf.rotation.T  # in odom axes
+        tilt_sigma = math.sqrt(np.linalg.eigvalsh(tilt[:2, :2]).max())
+        if tilt_sigma > c.max_tilt_sigma:
+            problems.append(f"tilt sigma {tilt_sigma:.4f} rad > max_tilt_sigma {c.max_tilt_sigma} rad")
+        if not ekf.in_contact.any():
+            problems.append("no foot in contact")
+        return BaseEstimate(
+            stamp=self.last_imu,
+            position=ekf.position.copy(),
+            rotation=ekf.rotation.copy(),
+            linear_velocity=ekf.rotation.T @ ekf.velocity,
+            angular_velocity=ekf.angular_velocity.copy(),
+            pose_covariance=ekf.pose_covariance(),
+            twist_covariance=ekf.twist_covariance(),
+            in_contact=ekf.in_contact.copy(),
+            valid=not problems,
+            problems=tuple(problems),
+        )
+
+
+def level(specific_force: np.ndarray) -> np.ndarray:
+    """The rotation odom <- base with zero heading that makes `specific_force` (base axes, at
+    rest: the ground's reaction to gravity) point up in odom."""
+    f = np.asarray(specific_force, dtype=float)
+    roll = math.atan2(f[1], f[2])
+    pitch = math.atan2(-f[0], math.hypot(f[1], f[2]))
+    return pin.rpy.rpyToMatrix(roll, pitch, 0.0)

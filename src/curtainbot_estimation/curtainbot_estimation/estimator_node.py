@@ -1,0 +1,197 @@
+"""The `base_estimator` node: a thin ROS shell around BaseEstimator.
+
+Subscribes `imu/data` (sensor_msgs/Imu, the IMU's axes; orientation not used), `joint_states`
+(the driver's: positions, velocities and efforts of the 24 joints, any order) and
+`swing_foot_targets` (the planner's contact schedule). Publishes `base_state`
+(nav_msgs/Odometry of base_link in odom, pose and twist covariances; parameter
+`base_state_topic`) after every IMU sample once started, and `diagnostics` (`base_estimator:
+state`: OK, or ERROR with the reasons while the estimate is invalid; the counters) at
+`diagnostics_rate`. An invalid estimate is still published, with its covariances inflated to
+1e6 so that no consumer mistakes it for a good one (the WBC holds on it as on a stale state).
+Message stamps are the time base (the simulation's with use_sim_time).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+
+from curtainbot_estimation.base_estimator import BaseEstimate, BaseEstimator
+from curtainbot_estimation.estimation_config import load_estimation_config
+from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.msg import SwingFootTargets
+from curtainbot_ros_tools.source_monitor import SourceMonitor
+from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+
+INVALID_VARIANCE = 1.0e6  # [m^2], [rad^2] on the diagonal of an invalid estimate's covariances
+
+
+def default_estimation_config_path() -> Path:
+    """config/estimation.yaml in the source tree, else as installed in share/curtainbot_estimation/config."""
+    source_tree = Path(__file__).resolve().parents[3] / "config" / "estimation.yaml"
+    if source_tree.is_file():
+        return source_tree
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("curtainbot_estimation")) / "config" / "estimation.yaml"
+
+
+def _time(stamp) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class EstimatorNode(Node):
+    def __init__(self, *, context=None, parameter_overrides: dict | None = None) -> None:
+        super().__init__("base_estimator", context=context)
+        overrides = parameter_overrides or {}
+        for name, default in (
+            ("estimation_config", ""),
+            ("robot_config", ""),
+            ("start_x", 0.0),
+            ("start_y", 0.0),
+            ("start_yaw", 0.0),
+            ("base_state_topic", "base_state"),
+            ("diagnostics_rate", 10.0),
+        ):
+            self.declare_parameter(name, overrides.get(name, default))
+
+        def value(name: str):
+            return self.get_parameter(name).value
+
+        config = load_estimation_config(value("estimation_config") or default_estimation_config_path())
+        robot = load_robot_config(value("robot_config") or default_config_path())
+        self.joint_names = list(robot.joint_names)
+        self.joint_order: tuple[tuple[str, ...], np.ndarray] | None = None  # (names as received, robot order)
+        start = (value("start_x"), value("start_y"), value("start_yaw"))
+        self.estimator = BaseEstimator(config, robot, start_xy_yaw=start)
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.odometry_pub = self.create_publisher(Odometry, value("base_state_topic"), qos)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(Imu, "imu/data", self.imu_callback, qos)
+        self.create_subscription(JointState, "joint_states", self.joint_states_callback, qos)
+        self.create_subscription(SwingFootTargets, "swing_foot_targets", self.schedule_callback, qos)
+        self.create_timer(1.0 / value("diagnostics_rate"), self.publish_diagnostics)
+        self.odometry = Odometry()
+        self.odometry.header.frame_id, self.odometry.child_frame_id = "odom", "base_link"
+        self.rejected_messages = 0
+        self.last_reason = ""
+        self.sources = SourceMonitor(self, ("imu/data", "joint_states"))
+
+    # Callbacks -----------------------------------------------------------------------------
+    def imu_callback(self, msg: Imu) -> None:
+        w, a = msg.angular_velocity, msg.linear_acceleration
+        gyro, accel = np.array([w.x, w.y, w.z]), np.array([a.x, a.y, a.z])
+        if not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
+            self._reject("imu/data with a non-finite value")
+            return
+        stamp = _time(msg.header.stamp)
+        self.estimator.on_imu(stamp, gyro, accel)
+        estimate = self.estimator.estimate(stamp)
+        if estimate is not None:
+            self.odometry_pub.publish(self._fill(estimate, msg.header.stamp))
+
+    def joint_states_callback(self, msg: JointState) -> None:
+        order = self._order(tuple(msg.name))
+        n = len(self.joint_names)
+        if order is None or len(msg.position) != n or len(msg.velocity) != n or len(msg.effort) != n:
+            self._reject(f"joint_states with {len(msg.name)} names / {len(msg.position)} positions, expected {n}")
+            return
+        q, qd, effort = (np.asarray(v, dtype=float)[order] for v in (msg.position, msg.velocity, msg.effort))
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(effort))):
+            self._reject("joint_states with a non-finite value")
+            return
+        self.estimator.on_joints(_time(msg.header.stamp), q, qd, effort)
+
+    def schedule_callback(self, msg: SwingFootTargets) -> None:
+        self.estimator.on_schedule(np.array([foot.in_contact for foot in msg.feet]))
+
+    # Helpers -------------------------------------------------------------------------------
+    def _order(self, names: tuple[str, ...]) -> np.ndarray | None:
+        """Indices that put a message's joints in robot order (cached per name list)."""
+        if self.joint_order is None or self.joint_order[0] != names:
+            if sorted(names) != sorted(self.joint_names):
+                return None
+            self.joint_order = (names, np.array([names.index(name) for name in self.joint_names]))
+        return self.joint_order[1]
+
+    def _reject(self, reason: str) -> None:
+        self.rejected_messages += 1
+        self.last_reason = reason
+        self.get_logger().warning(f"rejected: {reason}", throttle_duration_sec=5.0)
+
+    def _fill(self, estimate: BaseEstimate, stamp) -> Odometry:
+        msg = self.odometry
+        msg.header.stamp = stamp
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        p.x, p.y, p.z = (float(v) for v in estimate.position)
+        quaternion = pin.Quaternion(estimate.rotation)
+        o.x, o.y, o.z, o.w = float(quaternion.x), float(quaternion.y), float(quaternion.z), float(quaternion.w)
+        v, w = msg.twist.twist.linear, msg.twist.twist.angular
+        v.x, v.y, v.z = (float(x) for x in estimate.linear_velocity)
+        w.x, w.y, w.z = (float(x) for x in estimate.angular_velocity)
+        pose_covariance, twist_covariance = estimate.pose_covariance, estimate.twist_covariance
+        if not estimate.valid:
+            pose_covariance = pose_covariance + INVALID_VARIANCE * np.eye(6)
+            twist_covariance = twist_covariance + INVALID_VARIANCE * np.eye(6)
+        msg.pose.covariance = pose_covariance.reshape(-1).tolist()
+        msg.twist.covariance = twist_covariance.reshape(-1).tolist()
+        return msg
+
+    def publish_diagnostics(self) -> None:
+        estimator = self.estimator
+        now = self.get_clock().now().nanoseconds * 1e-9
+        estimate = estimator.estimate(now) if estimator.last_imu is not None else None
+        status = DiagnosticStatus(name="base_estimator: state", hardware_id="base_link")
+        if estimate is None:
+            status.level, status.message = DiagnosticStatus.WARN, "starting: standing still for the IMU's levelling"
+        elif estimate.valid:
+            status.level, status.message = DiagnosticStatus.OK, "valid"
+        else:
+            status.level, status.message = DiagnosticStatus.ERROR, "invalid: " + "; ".join(estimate.problems)
+        update = estimator.last_update
+        values = {
+            **{k: str(v) for k, v in estimator.counts.items()},
+            "rejected_messages": str(self.rejected_messages),
+            "last_rejection": self.last_reason,
+            "in_contact": "".join("1" if c else "0" for c in estimator.ekf.in_contact),
+            "foot_nis": " ".join(f"{x:.1f}" for x in update.nis) if update is not None else "",
+        }
+        if estimate is not None:
+            values["position_sigma_m"] = f"{np.sqrt(np.max(np.diag(estimate.pose_covariance)[:3])):.4f}"
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = EstimatorNode()
+        ensure_unique_node_name(node)  # before it acts: a second estimator refuses to start
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
