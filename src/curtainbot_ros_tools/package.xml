@@ -3,7 +3,7 @@
 <package format="3">
   <name>curtainbot_ros_tools</name>
   <version>0.1.0</version>
-  <description>Graph checks for CurtainBot's nodes: a node refuses to start when its fully qualified name is already on the graph, and warns (log and diagnostics) when a second publisher appears on one of its command inputs.</description>
+  <description>Graph checks for CurtainBot's nodes: a node refuses to start when its fully qualified name is already on the graph, warns (log and diagnostics) when a second publisher appears on one of its command inputs, and drives managed (lifecycle) nodes' transitions.</description>
   <maintainer email="controls@curtainbot.dev">CurtainBot controls team</maintainer>
   <license>Apache-2.0</license>
 
