@@ -12,6 +12,7 @@
   <exec_depend>curtainbot_planner</exec_depend>
   <exec_depend>curtainbot_hydraulics</exec_depend>
   <exec_depend>curtainbot_sim</exec_depend>
+  <exec_depend>curtainbot_estimation</exec_depend>
   <exec_depend>curtainbot_bags</exec_depend>
   <exec_depend>curtainbot_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>

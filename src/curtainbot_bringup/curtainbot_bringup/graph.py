@@ -9,7 +9,7 @@ lines are built, see `commands.py`).
 | graph | processes (package/executable) | clock |
 |---|---|---|
 | `sim` | machine (curtainbot_sim/machine: simulation + hydraulics_driver), wbc, planner, [bag_recorder] | sim time |
-| `robot` | hydraulics_driver (socketcan, can0..can2), wbc, planner, [bag_recorder] | wall clock |
+| `robot` | hydraulics_driver (socketcan, can0..can2), base_estimator, wbc, planner, [bag_recorder] | wall clock |
 """
 
 from __future__ import annotations
@@ -94,6 +94,7 @@ HYDRAULICS_PARAMETERS = ShareFile("curtainbot_hydraulics", "config/hydraulics.ya
 SIM_CONFIG = ShareFile("curtainbot_sim", "config/sim.yaml")
 SCENARIOS = ShareFile("curtainbot_sim", "config/scenarios.yaml")
 RECORDING_PARAMETERS = ShareFile("curtainbot_bags", "config/recording.yaml")
+ESTIMATION_CONFIG = ShareFile("curtainbot_estimation", "config/estimation.yaml")
 
 SIM_NODE = "simulation"  # the MuJoCo node of curtainbot_sim's `machine` process (next to hydraulics_driver)
 RECORD_DIR_PARAMETER = "output_dir"  # the bag recorder's parameter for the bag's directory
@@ -115,6 +116,19 @@ def wbc_process(sim_time: bool) -> GraphProcess:
         nodes=("wbc",),
         parameters={**_clock(sim_time), "robot_config": ROBOT_CONFIG, "wbc_config": WBC_CONFIG},
         declared={"wbc": {"rate": float, "stale_timeout": float}},
+    )
+
+
+def estimator_process(sim_time: bool) -> GraphProcess:
+    """The base estimator (IMU, joint states, contact schedule -> base_state). Its start pose
+    (odom's origin and heading) is the operator's: `--set base_estimator.start_x=...`."""
+    return GraphProcess(
+        name="base_estimator",
+        package="curtainbot_estimation",
+        executable="base_estimator",
+        nodes=("base_estimator",),
+        parameters={**_clock(sim_time), "robot_config": ROBOT_CONFIG, "estimation_config": ESTIMATION_CONFIG},
+        declared={"base_estimator": {"start_x": float, "start_y": float, "start_yaw": float}},
     )
 
 
@@ -180,7 +194,7 @@ def sim_graph(record: str | Path | None = None) -> Graph:
 
 
 def robot_graph(record: str | Path | None = None) -> Graph:
-    processes = [hydraulics_driver_process(), wbc_process(False), planner_process(False)]
+    processes = [hydraulics_driver_process(), estimator_process(False), wbc_process(False), planner_process(False)]
     if record:
         processes.append(bag_recorder_process(record, False))
     return Graph("robot", tuple(processes))

@@ -64,7 +64,8 @@ def test_robot_graph_gives_each_node_its_files_parameters_and_overrides(file_par
     seen = {}
     for command in build_commands(graph):
         seen.update(parameters_seen_by_rcl(command))
-    assert set(seen) == {"hydraulics_driver", "wbc", "planner"}
+    assert set(seen) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}
+    assert seen["base_estimator"]["estimation_config"] == share("curtainbot_estimation", "config/estimation.yaml")
 
     planner_file = file_parameters("curtainbot_planner", "config/planner.yaml", "planner")
     assert len(planner_file) > 50  # nested sections flattened: gait.pattern, task.phases.dock.timeout, ...
@@ -115,7 +116,8 @@ def test_values_keep_their_type_through_rcl(value) -> None:
 
 
 def test_overrides_are_checked_against_the_files_and_the_description() -> None:
-    with pytest.raises(GraphError, match=r"no node 'foo' \(nodes: \['hydraulics_driver', 'wbc', 'planner'\]\)"):
+    nodes = r"\['hydraulics_driver', 'base_estimator', 'wbc', 'planner'\]"
+    with pytest.raises(GraphError, match=rf"no node 'foo' \(nodes: {nodes}\)"):
         build_graph("robot", overrides=["foo.rate=1.0"])
     with pytest.raises(GraphError) as error:
         build_commands(build_graph("robot", overrides=["planner.rat=5.0", "wbc.rate=fast", "wbc.xyz=1"]))

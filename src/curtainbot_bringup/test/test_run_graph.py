@@ -33,7 +33,8 @@ def wait_until_running(node, log_dir, timeout: float) -> list[str]:
     SIGINT in that window stops it before it has logged anything."""
     deadline = time.monotonic() + timeout
     missing = [
-        f"node {name}" for name in sorted(wait_for_nodes(node, ["hydraulics_driver", "wbc", "planner"], timeout))
+        f"node {name}"
+        for name in sorted(wait_for_nodes(node, ["hydraulics_driver", "base_estimator", "wbc", "planner"], timeout))
     ]
     for process, line in STARTED_LINES.items():
         if not wait_for_text(log_dir / f"{process}.log", line, max(0.0, deadline - time.monotonic())):
@@ -73,7 +74,7 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
         text = (tmp_path / "out.txt").read_text()
         assert not missing, f"not up: {missing}\n{text[-3000:]}"
         pids = started_pids(text)
-        assert set(pids) == {"hydraulics_driver", "wbc", "planner"}
+        assert set(pids) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}
         assert not any(is_gone(pid) for pid in pids.values())
         runner.send_signal(signal.SIGINT)
         # A bound on the whole stop sequence (SIGINT 5 s, SIGTERM 5 s, SIGABRT 2 s, SIGKILL), not its speed.
@@ -84,14 +85,14 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
         output.close()
     text = (tmp_path / "out.txt").read_text()
     assert "SIGINT received: stopping the graph" in text
-    assert "stopped: hydraulics_driver 0, wbc 0, planner 0" in text
+    assert "stopped: hydraulics_driver 0, base_estimator 0, wbc 0, planner 0" in text
     assert wait_until_gone(pids.values(), timeout=10.0)
     # Every node stopped within 5 s of its SIGINT (none waited for SIGTERM), as run_graph
     # measured it from the signal to the exit: the processes' stop, not the test's scheduling.
     took = {
         name: float(t) for name, t in re.findall(r"(\w+) ([\d.]+) s", text.split("signal to exit: ")[-1].split("\n")[0])
     }
-    assert set(took) == {"hydraulics_driver", "wbc", "planner"}, text[-2000:]
+    assert set(took) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}, text[-2000:]
     assert max(took.values()) < 5.0, took
     # Each process's output, prefixed, on run_graph's output and in its own log file.
     assert "[wbc] " in text and "wbc at 100 Hz" in (logs / "wbc.log").read_text()
@@ -137,7 +138,7 @@ def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> 
     assert re.search(r"graph 'robot' failed: required process 'wbc' \(pid \d+\) exited with code 1 by itself", text)
     assert "stale_timeout (-1.0) must be positive" in text  # the node's own reason, prefixed [wbc]
     pids = started_pids(text)
-    assert set(pids) == {"hydraulics_driver", "wbc", "planner"}
+    assert set(pids) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}
     assert wait_until_gone(pids.values(), timeout=10.0)
 
 
