@@ -48,3 +48,27 @@ timing:
   max_target_lag: 0.03         # [s] ... or the planner's newest end_effector_target (it streams at 100 Hz)
   lockstep_timeout: 1.0        # [s] of wall clock (0: never): no joint_commands (or end_effector_target) this long, the physics runs on without that gate (a dead WBC must not freeze the machine: the driver's watchdog acts as on the robot)
   real_time_factor: 1.0        # [-] at most this fast (0: as fast as the machine can)
+
+# The IMU (imu/data, sensor_msgs/Imu, frame imu_link): MuJoCo's gyro and accelerometer on site
+# `imu` of base_link with the errors of an industrial MEMS IMU (curtainbot_sim.imu_model). The
+# accelerometer reads specific force: at rest +9.81 m/s^2 along the IMU's axis that points up.
+# Datasheet units converted to SI: 1 deg/sqrt(h) = pi/180/60 rad/s/sqrt(Hz), 1 deg/h =
+# pi/180/3600 rad/s, 1 m/s/sqrt(h) = 1/60 m/s^2/sqrt(Hz), 1 mg = 9.80665e-3 m/s^2. The error
+# figures are the class's (industrial MEMS: bias instability ~5 deg/h, ARW ~0.2 deg/sqrt(h),
+# VRW ~0.05 m/s/sqrt(h), turn-on bias ~1 mg), not one product's datasheet.
+imu:
+  rate: 200.0                  # [Hz] output data rate; the physics rate (1 kHz) divided by a whole number: it samples on the physics grid
+  # The mounting, imu_link in base_link - what a consumer of imu/data needs (nothing publishes it):
+  # v_base = R(rpy) v_imu with URDF's fixed-axis roll-pitch-yaw R = Rz(yaw) Ry(pitch) Rx(roll).
+  position: [0.25, 0.0, 0.15]  # [m] imu_link's origin in base_link: on the control cabinet's plate inside the trunk (our choice, no drawing yet)
+  rpy: [0.0, 0.0, 0.0]         # [rad] imu_link's axes = base_link's (x forward, y left, z up)
+  seed: 11                     # [-] numpy Generator seed: the run's turn-on biases and noise
+  gyro_noise_density: 5.818e-5     # [rad/s/sqrt(Hz)] angle random walk 0.2 deg/sqrt(h); per sample sigma = density x sqrt(rate) = 8.2e-4 rad/s
+  gyro_bias_instability: 2.424e-5  # [rad/s] 5 deg/h in-run bias stability, modelled as a random walk (bias_time)
+  gyro_turn_on_bias: 1.745e-3      # [rad/s] 0.1 deg/s 1-sigma per axis, drawn once per run: bias repeatability of the class (our choice)
+  gyro_resolution: 1.332e-4        # [rad/s] LSB of a 16-bit word over +-250 deg/s (our choice; 0: no quantisation)
+  accel_noise_density: 8.333e-4    # [m/s^2/sqrt(Hz)] velocity random walk 0.05 m/s/sqrt(h); per sample sigma 1.18e-2 m/s^2
+  accel_bias_instability: 4.9e-4   # [m/s^2] 0.05 mg in-run bias stability (our choice for the class), a random walk (bias_time)
+  accel_turn_on_bias: 9.81e-3      # [m/s^2] 1 mg 1-sigma per axis, drawn once per run
+  accel_resolution: 1.197e-3       # [m/s^2] LSB of a 16-bit word over +-4 g (our choice; 0: no quantisation)
+  bias_time: 100.0                 # [s] the bias random walk's 1-sigma excursion over this time is the bias instability (rate random walk density = instability / sqrt(bias_time)); our choice, about the Allan floor's averaging time

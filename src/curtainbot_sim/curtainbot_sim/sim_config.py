@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,12 +70,33 @@ class TimingConfig:
 
 
 @dataclass(frozen=True)
+class ImuConfig:
+    """The IMU on base_link: its mounting and the error model of `imu_model.ImuModel` (SI units;
+    config/sim.yaml gives each number's datasheet figure)."""
+
+    rate: float = 200.0  # [Hz] sample rate, a whole divisor of the physics rate
+    position: tuple[float, float, float] = (0.25, 0.0, 0.15)  # [m] imu_link's origin in base_link
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [rad] imu_link in base_link (URDF's roll-pitch-yaw)
+    seed: int = 11  # turn-on biases and noise of a run
+    gyro_noise_density: float = 5.818e-5  # [rad/s/sqrt(Hz)] angle random walk
+    gyro_bias_instability: float = 2.424e-5  # [rad/s]
+    gyro_turn_on_bias: float = 1.745e-3  # [rad/s] 1 sigma per axis
+    gyro_resolution: float = 1.332e-4  # [rad/s] LSB (0: no quantisation)
+    accel_noise_density: float = 8.333e-4  # [m/s^2/sqrt(Hz)] velocity random walk
+    accel_bias_instability: float = 4.9e-4  # [m/s^2]
+    accel_turn_on_bias: float = 9.81e-3  # [m/s^2] 1 sigma per axis
+    accel_resolution: float = 1.197e-3  # [m/s^2] LSB (0: no quantisation)
+    bias_time: float = 100.0  # [s] the bias random walk's 1-sigma excursion over this time is the instability
+
+
+@dataclass(frozen=True)
 class SimConfig:
     physics: PhysicsConfig = PhysicsConfig()
     floor: FloorConfig = FloorConfig()
     panel: PanelConfig = PanelConfig()
     servo: ServoConfig = ServoConfig()
     timing: TimingConfig = TimingConfig()
+    imu: ImuConfig = ImuConfig()
 
     def with_floor(self, kind: str) -> SimConfig:
         return dataclasses.replace(
@@ -88,26 +110,43 @@ def _choice(value: str, allowed: tuple[str, ...], where: str) -> str:
     return value
 
 
+def _value(default: Any, value: Any, where: str) -> Any:
+    """`value` as the type of the field's default; SimConfigError naming the key otherwise
+    (a bare ValueError from float('abc') would not say which of the file's numbers is wrong)."""
+    try:
+        if isinstance(default, tuple):
+            if isinstance(value, str | bytes | dict) or not hasattr(value, "__len__"):
+                raise TypeError(f"expected a list of {len(default)} numbers")
+            if len(value) != len(default):
+                raise SimConfigError(f"{where}: expected {len(default)} values, got {len(value)}")
+            return tuple(_value(d, v, f"{where}[{i}]") for i, (d, v) in enumerate(zip(default, value, strict=True)))
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise TypeError("expected true or false")
+            return value
+        if isinstance(default, int):
+            if isinstance(value, bool) or not float(value).is_integer():
+                raise TypeError("expected a whole number")
+            return value if isinstance(value, int) else int(float(value))
+        if isinstance(default, float):
+            if isinstance(value, bool):
+                raise TypeError("expected a number")
+            return float(value)  # also YAML 1.1's strings like 1e-3
+    except (TypeError, ValueError, OverflowError) as error:
+        raise SimConfigError(f"{where}: {value!r} is not valid ({error})") from error
+    return value
+
+
 def _section(cls, raw: dict[str, Any] | None, where: str):
     raw = raw or {}
+    if not isinstance(raw, dict):
+        raise SimConfigError(f"{where}: expected a mapping of keys, got {raw!r}")
     names = {f.name: f for f in dataclasses.fields(cls)}
     unknown = set(raw) - set(names)
     if unknown:
         raise SimConfigError(f"{where}: unknown keys {sorted(unknown)}")
-    values = {}
-    for key, value in raw.items():
-        default = getattr(cls(), key)
-        if isinstance(default, tuple):
-            value = tuple(float(v) for v in value)
-            if len(value) != len(default):
-                raise SimConfigError(f"{where}.{key}: expected {len(default)} values, got {len(value)}")
-        elif isinstance(default, bool):
-            value = bool(value)
-        elif isinstance(default, int):
-            value = int(value)
-        elif isinstance(default, float):
-            value = float(value)
-        values[key] = value
+    defaults = cls()
+    values = {key: _value(getattr(defaults, key), value, f"{where}.{key}") for key, value in raw.items()}
     return cls(**values)
 
 
@@ -121,6 +160,7 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         panel=_section(PanelConfig, raw.get("panel"), "panel"),
         servo=_section(ServoConfig, raw.get("servo"), "servo"),
         timing=_section(TimingConfig, raw.get("timing"), "timing"),
+        imu=_section(ImuConfig, raw.get("imu"), "imu"),
     )
     _choice(config.floor.kind, FLOOR_KINDS, "floor.kind")
     _choice(config.physics.integrator, INTEGRATORS, "physics.integrator")
@@ -149,7 +189,28 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         raise SimConfigError(
             "timing.real_time_factor, max_command_lag, max_target_lag and lockstep_timeout must not be negative"
         )
+    _check_imu(config.imu, config.physics.timestep)
     return config
+
+
+def _check_imu(imu: ImuConfig, timestep: float) -> None:
+    """The IMU samples on the physics time grid: its period is a whole number of physics steps."""
+    for key in ("rate", "bias_time"):
+        if not getattr(imu, key) > 0.0:
+            raise SimConfigError(f"imu.{key} must be positive, got {getattr(imu, key)}")
+    for field in dataclasses.fields(ImuConfig):
+        value = getattr(imu, field.name)
+        if field.name.startswith(("gyro_", "accel_")) and not value >= 0.0:  # also NaN
+            raise SimConfigError(f"imu.{field.name} must not be negative, got {value}")
+    for key in ("position", "rpy"):
+        if not all(math.isfinite(v) for v in getattr(imu, key)):
+            raise SimConfigError(f"imu.{key} must be finite, got {getattr(imu, key)}")
+    steps = 1.0 / (imu.rate * timestep)
+    if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-6 * steps:
+        raise SimConfigError(
+            f"imu.rate: {imu.rate:g} Hz is not the physics rate {1.0 / timestep:g} Hz divided by a whole number "
+            "(the IMU samples on the physics time grid)"
+        )
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
