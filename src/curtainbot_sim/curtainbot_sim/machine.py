@@ -23,11 +23,18 @@ or the mount carries it; with the valve vented it is the release. The mount's cl
 `mount_engage_angle` of its mark (the clips' play) for `panel.mount_engage_time`, while the
 suction still holds: they carry its weight (the mount takes the load before the release), and
 when the cup lets go they hold it at its mark (weld `mount`).
+
+The IMU samples on the physics time grid, every `steps_per_sample` physics steps (200 Hz:
+every 5th 1 ms step): MuJoCo's `gyro` and `accelerometer` of the step's forward pass (the
+state at the step's start time, which stamps the sample) through `ImuModel`'s errors, into
+`imu_samples` for the node to publish (`take_imu_samples`).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -39,6 +46,7 @@ from curtainbot_hydraulics.servo_valve_model import ServoParameters
 from curtainbot_hydraulics.simulated_controller import ControllerTiming, Frame, SimulatedMotionController
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
+from curtainbot_sim.imu_model import ImuModel
 from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_at, weld_here
 from curtainbot_sim.sim_config import SimConfig
 
@@ -47,6 +55,18 @@ CAPTURE_ANGLE = math.radians(5.0)  # [rad] the cup catches / the clips engage wi
 
 CLIP_STIFFNESS = 2e6  # [N/m] the mount's clips: 0.5 mm under the 100 kg panel's weight
 CLIP_DAMPING = 2e4  # [N s/m] about 0.7 of critical with the panel's 100 kg
+
+
+IMU_BACKLOG = 1000  # samples kept for the node (5 s at 200 Hz): a machine run without ROS stays bounded
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """One IMU measurement in the IMU's axes, at sim time `time` (the physics state it saw)."""
+
+    time: float  # [s]
+    angular_velocity: np.ndarray  # [rad/s]
+    linear_acceleration: np.ndarray  # [m/s^2] specific force (at rest: +9.81 up)
 
 
 @dataclass(frozen=True)
@@ -69,6 +89,7 @@ class MujocoPlant:
         self._qpos, self._dof = scene.joint_qpos, scene.joint_dof
         self._joint_of_cylinder = cylinders.joint_index
         self._joint_count = len(cylinders.joint_names)
+        self.after_step: Callable[[float], None] | None = None  # called with the step's start time
         self.measure()
 
     def measure(self) -> None:
@@ -80,7 +101,10 @@ class MujocoPlant:
         """One MuJoCo step (dt is the model's timestep) with piston forces `force` [N]."""
         torques = np.bincount(self._joint_of_cylinder, self.arms * force, self._joint_count)
         self.data.qfrc_applied[self._dof] = torques
+        start = self.data.time
         mujoco.mj_step(self.model, self.data)
+        if self.after_step is not None:
+            self.after_step(start)  # sensordata: the forward pass at `start`
         self.measure()
 
 
@@ -117,6 +141,11 @@ class SimulatedMachine:
         self._at_mark_for = 0.0  # [s] the held panel within the mount's engage distance / angle of its mark
         self._set_initial_state(initial)
         self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
+        self.imu = ImuModel(sim.imu)
+        self.imu_steps_per_sample = round(1.0 / (sim.imu.rate * sim.physics.timestep))
+        self.imu_samples: deque[ImuSample] = deque(maxlen=IMU_BACKLOG)
+        self._physics_steps = 0
+        self.plant.after_step = self._sample_imu
         holding = self._static_cylinder_forces(self.plant.arms)
         servo = ServoParameters(
             valve_bandwidth=sim.servo.valve_bandwidth,
@@ -225,6 +254,25 @@ class SimulatedMachine:
                     mujoco.mj_contactForce(self.model, self.data, i, wrench)
                     forces[k] += wrench[0]
         return forces
+
+    # IMU -----------------------------------------------------------------------------------
+    def _sample_imu(self, start: float) -> None:
+        """After each physics step: every steps_per_sample-th step's sensors become a sample."""
+        step = self._physics_steps
+        self._physics_steps += 1
+        if step % self.imu_steps_per_sample:
+            return
+        sensors = self.data.sensordata
+        gyro, accel = self.imu.measure(sensors[self.scene.gyro], sensors[self.scene.accelerometer])
+        self.imu_samples.append(ImuSample(start, gyro, accel))
+
+    def take_imu_samples(self) -> list[ImuSample]:
+        """The samples since the last call, oldest first."""
+        if not self.imu_samples:
+            return []
+        samples = list(self.imu_samples)
+        self.imu_samples.clear()
+        return samples
 
     # Panel holders -------------------------------------------------------------------------
     def _panel_error(self, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:

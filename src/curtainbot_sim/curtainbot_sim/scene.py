@@ -12,6 +12,14 @@ there) - see machine.py - and the mount
 surface of the task: a wall, a ceiling or a floor slab `fixture_gap` beyond the panel's
 face at its mark. Collision groups: robot geoms (1) touch the floor; the panel (2)
 touches the floor and the fixtures, never the robot.
+
+The IMU: site `imu` on base_link at the mounting of config/sim.yaml `imu.position` /
+`imu.rpy` (imu_link in base_link), with MuJoCo's sensors `gyro` (the site's angular
+velocity in its own axes [rad/s]) and `accelerometer` (its specific force in its own axes
+[m/s^2]: the linear acceleration minus gravity, a - g with g = (0, 0, -9.81) in odom, so
+a robot at rest reads +9.81 along the IMU's axis that points up - what a real accelerometer
+and sensor_msgs/Imu (REP 145) report). MuJoCo computes both in the forward pass of mj_step,
+i.e. for the state before the step's integration.
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import numpy as np
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.urdf_generator import build_urdf
 from curtainbot_sim.exceptions import SceneError
+from curtainbot_sim.imu_model import imu_mounting
 from curtainbot_sim.sim_config import SimConfig
 
 ROBOT_GROUP, PANEL_GROUP = 1, 2
@@ -67,6 +76,9 @@ class Scene:
     base_body: int
     ee_body: int
     foot_bodies: np.ndarray
+    imu_site: int
+    gyro: slice  # the `gyro` sensor's 3 values in data.sensordata
+    accelerometer: slice  # the `accelerometer` sensor's 3 values in data.sensordata
     panel_body: int = -1
     panel_qpos: int = -1
     equality: dict[str, int] = field(default_factory=dict)  # rack, suction, mount
@@ -91,6 +103,13 @@ def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.noslip_iterations = sim.physics.noslip_iterations
     spec.body("base_link").add_freejoint(name="base_link")
+    position, rotation = imu_mounting(sim.imu)
+    spec.body("base_link").add_site(name="imu", pos=position.tolist(), quat=_quat(rotation).tolist())
+    for name, kind in (
+        ("gyro", mujoco.mjtSensor.mjSENS_GYRO),
+        ("accelerometer", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
+    ):
+        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="imu")
     for joint in robot.joint_names:
         spec.joint(joint).damping = [sim.physics.joint_damping, 0.0, 0.0]  # linear term only
         spec.joint(joint).armature = sim.physics.joint_armature
@@ -218,6 +237,9 @@ def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, 
         base_body=body("base_link"),
         ee_body=body("ee_link"),
         foot_bodies=np.array([body(leg.foot_frame) for leg in robot.legs]),
+        imu_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+        gyro=_sensor_values(model, "gyro"),
+        accelerometer=_sensor_values(model, "accelerometer"),
     )
     if with_panel:
         scene.panel_body = body("panel")
@@ -226,6 +248,12 @@ def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, 
             name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name) for name in ("rack", "suction", "mount")
         }
     return scene
+
+
+def _sensor_values(model: mujoco.MjModel, name: str) -> slice:
+    sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    address = int(model.sensor_adr[sensor])
+    return slice(address, address + int(model.sensor_dim[sensor]))
 
 
 def weld_here(model: mujoco.MjModel, data: mujoco.MjData, equality: int) -> None:
