@@ -21,6 +21,15 @@ not the planner's end_effector_target. Its ground truth (what holds it: rack, su
 mount) goes to /sim only: topic `sim/panel_holders` (std_msgs/String, latched, on change,
 "free" or e.g. "suction,mount") and the `simulation` diagnostic. Fault injection for
 scenarios: service `sim/vacuum_leak` (std_srvs/SetBool: true opens a leak in the cup).
+
+The IMU: `imu/data` (sensor_msgs/Imu, frame_id imu_link) at `imu.rate`, each sample
+stamped with the sim time of the physics state it measured (so a message's stamp is up to a
+publish period behind /clock), angular velocity and specific force in the IMU's axes with
+the industrial MEMS errors of `ImuModel`; orientation unknown (orientation_covariance[0] =
+-1), the other covariances diagonal: the white noise's per-sample variances (with the
+quantisation's LSB^2 / 12). Its mounting
+(imu_link in base_link) is config/sim.yaml's `imu.position` / `imu.rpy`; nothing publishes
+it. One message, refilled per sample: this process is the graph's bottleneck.
 """
 
 from __future__ import annotations
@@ -36,6 +45,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
@@ -137,6 +147,8 @@ class SimulationNode(Node):
         self._odometry = Odometry()
         self._odometry.header.frame_id = "odom"
         self._odometry.child_frame_id = "base_link"
+        self.imu_pub = self.create_publisher(Imu, "imu/data", qos)
+        self._imu = self._imu_message()
         self.wall_start = time.monotonic()
         self.sim_start = self.machine.time
         # Wall-clock timers: this node is the clock of the graph (use_sim_time would stall it).
@@ -204,10 +216,32 @@ class SimulationNode(Node):
             self.holders_pub.publish(String(data=",".join(holders) or "free"))
         self._publish()
 
+    def _imu_message(self) -> Imu:
+        """The one imu/data message, with what never changes: frame, covariances, no orientation."""
+        msg = Imu()
+        msg.header.frame_id = "imu_link"
+        msg.orientation_covariance[0] = -1.0  # sensor_msgs/Imu: no orientation estimate
+        gyro_variance, accel_variance = (float(v) for v in self.machine.imu.variances())
+        msg.angular_velocity_covariance[0] = msg.angular_velocity_covariance[4] = gyro_variance
+        msg.angular_velocity_covariance[8] = gyro_variance
+        msg.linear_acceleration_covariance[0] = msg.linear_acceleration_covariance[4] = accel_variance
+        msg.linear_acceleration_covariance[8] = accel_variance
+        return msg
+
+    def _publish_imu(self) -> None:
+        msg = self._imu
+        stamp, rate, acceleration = msg.header.stamp, msg.angular_velocity, msg.linear_acceleration
+        for sample in self.machine.take_imu_samples():
+            stamp.sec, stamp.nanosec = divmod(round(sample.time * 1e9), 1_000_000_000)
+            rate.x, rate.y, rate.z = sample.angular_velocity.tolist()
+            acceleration.x, acceleration.y, acceleration.z = sample.linear_acceleration.tolist()
+            self.imu_pub.publish(msg)
+
     def _publish(self, force_truth: bool = False) -> None:
         machine = self.machine
         stamp = _stamp(machine.time)
         self.clock_pub.publish(Clock(clock=stamp))
+        self._publish_imu()
         odometry = self._odometry
         odometry.header.stamp = stamp
         base = machine.base_pose()

@@ -1,12 +1,13 @@
 """The machine process's nodes over real DDS: the simulation owns the clock, publishes the
-base state and ground truth, waits for a lagging WBC but not for a dead one, leaves the
-suction to the gripper, and injects a vacuum leak on request."""
+base state, the IMU and ground truth, waits for a lagging WBC but not for a dead one, leaves
+the suction to the gripper, and injects a vacuum leak on request."""
 
 from __future__ import annotations
 
 import threading
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from geometry_msgs.msg import PoseArray, PoseStamped
@@ -16,12 +17,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
 from curtainbot_model.model_report import standing_base_height
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
+from curtainbot_sim.imu_model import ImuModel
 from curtainbot_sim.sim_node import machine_nodes
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
@@ -101,6 +103,45 @@ def test_clock_base_state_and_ground_truth(robot, machine_process) -> None:
         assert list(joints.name) == list(robot.joint_names)
         stamp = joints.header.stamp.sec + 1e-9 * joints.header.stamp.nanosec
         assert 0.0 < stamp <= probe.clock() + 1e-9  # on the simulation's clock
+    finally:
+        probe.close()
+
+
+def test_imu_data_at_the_imu_rate_in_sim_time(sim_config, machine_process) -> None:
+    """imu/data: one sample per IMU period of sim time, stamped on the physics grid, frame
+    imu_link, covariances of the configured white noise, orientation unknown."""
+    context, _, simulation = machine_process
+    probe = Probe(context)
+    received: list[Imu] = []
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    probe.node.create_subscription(Imu, "imu/data", received.append, qos)
+    period_ns = round(1e9 / sim_config.imu.rate)
+    try:
+        assert probe.spin_until(lambda: probe.clock() > 0.2 and received, 30.0)
+        start = len(received)
+        assert probe.spin_until(lambda: len(received) >= start + 100, 60.0)  # 0.5 s of sim time
+        stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in received]
+        assert all(stamp % period_ns == 0 for stamp in stamps)  # on the IMU's grid of sim time
+        gaps = np.diff(stamps)
+        assert gaps.min() == period_ns  # never faster than the rate, never twice a sample
+        # Every sample of the span arrived (a slow probe may lose a few over DDS: not more than 10 %).
+        assert len(stamps) >= 0.9 * ((stamps[-1] - stamps[0]) // period_ns + 1)
+        assert stamps[-1] <= probe.clock() * 1e9 + 1.0  # a sample is never ahead of /clock
+        msg = received[-1]
+        assert msg.header.frame_id == "imu_link"
+        assert msg.orientation_covariance[0] == -1.0
+        gyro_variance, accel_variance = ImuModel(sim_config.imu).variances()
+        for covariance, variance in (
+            (msg.angular_velocity_covariance, gyro_variance),
+            (msg.linear_acceleration_covariance, accel_variance),
+        ):
+            assert np.asarray(covariance).reshape(3, 3) == pytest.approx(np.diag([variance] * 3), rel=1e-12)
+            assert variance > 0.0
+        # Standing: gravity's reaction along the IMU's up axis, the gyro near 0 (noise and bias).
+        accel = [msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z]
+        assert accel == pytest.approx([0.0, 0.0, 9.81], abs=1.0)  # the trunk still rocks on its contacts
+        assert abs(msg.angular_velocity.z) < 0.05
+        assert simulation.imu_pub.get_subscription_count() >= 1
     finally:
         probe.close()
 
