@@ -27,6 +27,8 @@ bag_recorder:
       - /sim/panel_pose
       - /sim/foot_positions
       - /driver_status
+      - /imu/data
+      - /estimation/base_state
     types:
       - rosgraph_msgs/msg/Clock
       - nav_msgs/msg/Odometry
@@ -42,3 +44,5 @@ bag_recorder:
       - geometry_msgs/msg/PoseStamped   # panel pose in odom (simulation)
       - geometry_msgs/msg/PoseArray     # leg1..leg6 foot positions in odom (simulation)
       - curtainbot_msgs/msg/DriverStatus  # the driver's state, faults and gripper (fault scenarios)
+      - sensor_msgs/msg/Imu             # the chassis IMU (simulated: MuJoCo's sensors with MEMS errors)
+      - nav_msgs/msg/Odometry           # the base estimator's (shadow mode in simulation)

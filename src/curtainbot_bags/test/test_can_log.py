@@ -83,10 +83,12 @@ def test_the_drivers_log_gives_every_cylinders_timing(ros_context, robot, tmp_pa
     assert sorted(timing) == list(range(30))
     latency = np.concatenate([t.latency[t.setpoint_time > started] for t in timing.values()])
     # Both run at 200 Hz nominally; one Python executor on a loaded 2-core machine is slower, and
-    # after a stall the set-point token bucket (burst 2) sends pairs: the mean, not the median.
+    # after a stall the set-point token bucket (burst 2) sends pairs: the mean (every frame is
+    # on the log's time base; python-can wrote a frame older than its first as epoch time).
     for name in ("feedback_period", "setpoint_period"):
         periods = np.concatenate([getattr(t, name) for t in timing.values()])
         assert 0.002 < np.mean(periods) < 0.1, (name, np.mean(periods), np.percentile(periods, [5, 50, 95]))
+    assert frames.timestamp.max() < time.time()
     assert np.all(latency[np.isfinite(latency)] > 0.0) and np.isfinite(latency).mean() > 0.9
     # The definition, by brute force for one cylinder: the first feedback after each set-point.
     setpoints = frames.timestamp[frames.frame_id == 0x200 + 5]

@@ -43,7 +43,9 @@ def test_the_installed_file_is_the_workspace_config() -> None:
     assert config.topic_types()["/cylinder_states"] == "curtainbot_msgs/msg/CylinderStates"
     assert config.topic_types()["/sim/foot_positions"] == "geometry_msgs/msg/PoseArray"
     assert config.topic_types()["/driver_status"] == "curtainbot_msgs/msg/DriverStatus"  # the fault scenarios'
-    assert len(config.topics) == 14
+    assert config.topic_types()["/imu/data"] == "sensor_msgs/msg/Imu"
+    assert config.topic_types()["/estimation/base_state"] == "nav_msgs/msg/Odometry"  # the shadow estimator's
+    assert len(config.topics) == 16
 
 
 def test_bag_names() -> None:

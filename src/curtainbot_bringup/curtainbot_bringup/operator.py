@@ -47,6 +47,13 @@ class Outcome:
 
 
 DRIVER_NODE = "/hydraulics_driver"  # a lifecycle node: activating it enables the axes
+ANSWER_WAIT = 5.0  # [s] for a service's answer before asking again (idempotent requests only)
+
+
+class WaitTimeoutError(GraphError):
+    """What the operator waited for did not come in time (a failed graph is a GraphError)."""
+
+
 ESTOP_SERVICE = "estop"  # the driver's (std_srvs/Trigger)
 VACUUM_LEAK_SERVICE = "/sim/vacuum_leak"  # the simulation's (std_srvs/SetBool: true opens a leak)
 
@@ -112,7 +119,7 @@ class Operator:
         end = time.monotonic() + timeout
         while not condition():
             if time.monotonic() > end:
-                raise GraphError(f"timed out after {timeout:.0f} s waiting for {what}")
+                raise WaitTimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.05)
             check()
 
@@ -120,17 +127,43 @@ class Operator:
         self._wait(future.done, timeout, what, check)
         return future.result()
 
+    def _answered(self, make_future: Callable[[], object], timeout: float, what: str, check: Callable[[], None]):
+        """A service's answer, asking again every ANSWER_WAIT [s] until `timeout`: a request sent
+        just after discovery can lose its response (the server's reply writer not yet matched
+        with our reader; seen on a loaded machine), so only idempotent requests come here."""
+        end = time.monotonic() + timeout
+        while True:
+            future = make_future()
+            try:
+                self._wait(future.done, min(ANSWER_WAIT, max(end - time.monotonic(), 0.0)), what, check)
+                return future.result()
+            except WaitTimeoutError:
+                if time.monotonic() >= end:
+                    raise GraphError(f"no answer to {what} within {timeout:.0f} s") from None
+
+    def _driver_lifecycle_state(self, check: Callable[[], None], timeout: float) -> str:
+        state = self._answered(self.driver_lifecycle.get_state, timeout, "the driver's lifecycle state", check)
+        return state.current_state.label
+
     def enable(self, check: Callable[[], None], timeout: float = 60.0) -> None:
         """Wait until the graph is up and the WBC commands, then activate the driver (configured
-        at its start-up): the operator's enable."""
+        at its start-up): the operator's enable. An activate whose answer is lost is judged by
+        the state it left (activating twice would be refused)."""
         self._wait(self.driver_lifecycle.is_ready, timeout, "the driver's lifecycle services", check)
         self._wait(lambda: self.wbc_seen, timeout, "the WBC's first status", check)
-        state = self._call(self.driver_lifecycle.get_state(), timeout, "the driver's lifecycle state", check)
-        if state.current_state.label != "inactive":
-            raise GraphError(f"the driver is {state.current_state.label}, not inactive (configured)")
-        response = self._call(self.driver_lifecycle.change_state("activate"), timeout, "activate", check)
-        if not response.success:
-            raise GraphError("the driver refused to activate (its log says why)")
+        end = time.monotonic() + timeout
+        while (state := self._driver_lifecycle_state(check, max(end - time.monotonic(), 1.0))) == "inactive":
+            if time.monotonic() >= end:
+                raise GraphError(f"the driver did not activate within {timeout:.0f} s (its log says why)")
+            future = self.driver_lifecycle.change_state("activate")
+            try:
+                self._wait(future.done, ANSWER_WAIT, "activate", check)
+            except WaitTimeoutError:
+                continue  # no answer: the state says whether it took
+            if not future.result().success:
+                raise GraphError("the driver refused to activate (its log says why)")
+        if state != "active":
+            raise GraphError(f"the driver is {state}, neither inactive (configured) nor active")
 
     def wait_controlling(self, check: Callable[[], None], timeout: float = 120.0) -> None:
         """Until the WBC solves on fresh inputs (the planner streams targets, so it has the state) and

@@ -5,7 +5,8 @@
 starts the `sim` graph (the machine process with the scenario's world, wbc, planner, the
 bag recorder, the driver's CAN log) with run_graph's machinery, enables the driver, sends
 the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
-summary.json ({"scenario", "metrics": [...], "real_time_factor"}), report/ (the bag
+summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the shadow
+estimator's errors against the truth}), report/ (the bag
 analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
 metric meets its bound, 1 when one misses, 2 when the run could not be made.
 """
@@ -25,6 +26,7 @@ from pathlib import Path
 
 from curtainbot_bags.analysis import analyze_bag
 from curtainbot_bags.bag_reader import read_bag
+from curtainbot_bringup.estimation_metrics import START_POSE, estimation_summary
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.fault_injection import Fault, parse_fault
 from curtainbot_bringup.graph import Graph, build_graph
@@ -49,6 +51,7 @@ class ScenarioRun:
     report: dict
 
     fault: Fault | None = None
+    estimation: dict | None = None  # estimation_summary: the shadow estimator against the truth
 
     @property
     def passed(self) -> bool:
@@ -61,6 +64,14 @@ class ScenarioRun:
             value = f"{m.value:.4g}" if math.isfinite(m.value) else "-"
             rows.append(f"{m.name:40s} {value:>12s} {m.bound:>10.4g}  {m.unit:5s} {'yes' if m.passed else 'NO'}")
         rows.append(f"{'real_time_factor':40s} {self.real_time_factor:>12.3f}")
+        if self.estimation is not None:
+            e = self.estimation
+            rows.append(
+                f"estimator (shadow): position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
+                f"{1e3 * e['position_error_max']:.1f} mm, final {1e3 * e['position_error_final']:.1f} mm; heading "
+                f"final {e['heading_error_final_deg']:.2f} deg; tilt max {e['tilt_error_max_deg']:.2f} deg; "
+                f"valid {100 * e['valid_fraction']:.0f} %"
+            )
         return "\n".join(rows)
 
 
@@ -108,6 +119,7 @@ def run_scenario(
         record=directory,
         overrides=(
             f"simulation.scenario={name}",
+            *(f"base_estimator.{key}={value}" for key, value in zip(START_POSE, scenario.start, strict=True)),
             f"hydraulics_driver.can_log_file={directory / 'can.blf'}",
             *overrides,
         ),
@@ -160,6 +172,7 @@ def run_scenario(
         metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
     else:
         metrics = fault_scenario_metrics(bag, scenario, robot, fault, outcome)
+    estimation = estimation_summary(bag)
     summary = {
         "scenario": name,
         "metrics": [m.as_dict() for m in metrics],
@@ -169,10 +182,11 @@ def run_scenario(
         if fault is None
         else {**dataclasses.asdict(fault), "injected_at": outcome.fault_at, "response": outcome.fault_response},
         "wall_time": time.monotonic() - wall_start,
+        "estimation": estimation,  # shadow mode: not yet judged against bounds
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = analyze_bag(bags[-1], directory / "report", bag=bag)
-    return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report, fault)
+    return ScenarioRun(name, directory, outcome, metrics, real_time_factor, report, fault, estimation)
 
 
 def _not_required(graph: Graph, process: str) -> Graph:

@@ -26,16 +26,31 @@ STARTED_LINES = {"wbc": "wbc at 100 Hz", "hydraulics_driver": "hydraulics_driver
 UP_TIMEOUT = 60.0  # [s] a bound, not an expectation: 3.4-8 s here at load 2.5-7
 
 
+GRAPH_NODES = ("hydraulics_driver", "base_estimator", "wbc", "planner")
+
+
+@pytest.fixture(autouse=True)
+def no_graph_left(probe):
+    """Each test starts on an empty graph: a node of the previous test's graph that a new
+    participant still discovers (seen under load: a new driver refused to start, its name
+    taken) would make this test's node refuse. Nothing of ours for 1.5 s, within 30 s."""
+    node, _ = probe
+    deadline = time.monotonic() + 30.0
+    clear_since = time.monotonic()
+    while time.monotonic() - clear_since < 1.5:
+        if {name for name, _ in node.get_node_names_and_namespaces()} & set(GRAPH_NODES):
+            clear_since = time.monotonic()
+        assert time.monotonic() < deadline, f"nodes of an earlier graph still on it: {node.get_node_names()}"
+        time.sleep(0.05)
+
+
 def wait_until_running(node, log_dir, timeout: float) -> list[str]:
     """Wait until every node of the robot graph has finished its constructor; return what is
     not there yet. Being on the graph is not enough: a node is discovered from its first
     line, and the WBC then builds its controller for seconds (2 s measured at load 7): a
     SIGINT in that window stops it before it has logged anything."""
     deadline = time.monotonic() + timeout
-    missing = [
-        f"node {name}"
-        for name in sorted(wait_for_nodes(node, ["hydraulics_driver", "base_estimator", "wbc", "planner"], timeout))
-    ]
+    missing = [f"node {name}" for name in sorted(wait_for_nodes(node, GRAPH_NODES, timeout))]
     for process, line in STARTED_LINES.items():
         if not wait_for_text(log_dir / f"{process}.log", line, max(0.0, deadline - time.monotonic())):
             missing.append(f"{process}'s line {line!r}")
@@ -74,7 +89,7 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
         text = (tmp_path / "out.txt").read_text()
         assert not missing, f"not up: {missing}\n{text[-3000:]}"
         pids = started_pids(text)
-        assert set(pids) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}
+        assert set(pids) == set(GRAPH_NODES)
         assert not any(is_gone(pid) for pid in pids.values())
         runner.send_signal(signal.SIGINT)
         # A bound on the whole stop sequence (SIGINT 5 s, SIGTERM 5 s, SIGABRT 2 s, SIGKILL), not its speed.
@@ -92,7 +107,7 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
     took = {
         name: float(t) for name, t in re.findall(r"(\w+) ([\d.]+) s", text.split("signal to exit: ")[-1].split("\n")[0])
     }
-    assert set(took) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}, text[-2000:]
+    assert set(took) == set(GRAPH_NODES), text[-2000:]
     assert max(took.values()) < 5.0, took
     # Each process's output, prefixed, on run_graph's output and in its own log file.
     assert "[wbc] " in text and "wbc at 100 Hz" in (logs / "wbc.log").read_text()
@@ -138,7 +153,7 @@ def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> 
     assert re.search(r"graph 'robot' failed: required process 'wbc' \(pid \d+\) exited with code 1 by itself", text)
     assert "stale_timeout (-1.0) must be positive" in text  # the node's own reason, prefixed [wbc]
     pids = started_pids(text)
-    assert set(pids) == {"hydraulics_driver", "base_estimator", "wbc", "planner"}
+    assert set(pids) == set(GRAPH_NODES)
     assert wait_until_gone(pids.values(), timeout=10.0)
 
 

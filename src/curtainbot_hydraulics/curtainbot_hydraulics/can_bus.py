@@ -73,6 +73,17 @@ class _QueueListener(can.Listener):
         time.sleep(ERROR_PAUSE)
 
 
+def _start_measurement(writer: can.Listener, now: float) -> None:
+    """Start the log's time base now [s, epoch]. python-can's ASC and BLF writers take it from
+    the first frame logged; the channels' threads log out of order by a few ms, and a frame
+    older than that start is written as an absolute time in ASC (read back as twice the epoch)
+    and cannot be written in BLF."""
+    if isinstance(writer, can.ASCWriter):
+        writer.log_event("CAN log opened", timestamp=now)
+    elif isinstance(writer, can.BLFWriter) and writer.start_timestamp is None:
+        writer.start_timestamp = int(now * 1000) / 1000  # its own millisecond resolution
+
+
 class _LockedWriter(can.Listener):
     """One log writer shared by every channel's thread and the sender. A channel's notifier
     stops its listeners when the channel closes (a reopen after a bus error, or shutdown):
@@ -82,6 +93,7 @@ class _LockedWriter(can.Listener):
         self.writer = writer
         self.lock = threading.Lock()
         self.closed = False
+        _start_measurement(writer, time.time())
 
     def on_message_received(self, msg: can.Message) -> None:
         with self.lock:

@@ -1,0 +1,75 @@
+"""How well the base estimator did in a simulated run, against the simulation's truth.
+
+In the sim graph the estimator runs in shadow mode: it publishes `/estimation/base_state`
+while the WBC still controls on the simulation's `/base_state`, so that its errors are
+measured on the closed loop's own motion before the loop is closed through it. Each estimate
+is compared with the truth sample at or just before its stamp (both at 2-5 ms).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+ESTIMATE = "/estimation/base_state"
+TRUTH = "/base_state"
+INVALID_VARIANCE = 1.0e6  # the estimator adds this to an invalid estimate's covariance diagonal
+START_POSE = ("start_x", "start_y", "start_yaw")  # the estimator's parameters of a scenario's start
+
+
+def _positions(topic) -> np.ndarray:
+    return np.stack([topic.field(f"pose.pose.position.{a}") for a in "xyz"], axis=-1)
+
+
+def _quaternions(topic) -> np.ndarray:
+    """(N, 4) as (w, x, y, z), normalized."""
+    q = np.stack([topic.field(f"pose.pose.orientation.{a}") for a in "wxyz"], axis=-1)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _yaw(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q.T
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _tilt_axis(q: np.ndarray) -> np.ndarray:
+    """base_link's z axis in odom, row by row."""
+    w, x, y, z = q.T
+    return np.stack([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)], axis=-1)
+
+
+def estimation_summary(bag) -> dict | None:
+    """Errors of the estimate against the truth [m, deg], or None when the run has no estimate.
+    Drift per metre: the final horizontal error over the horizontal path the base walked."""
+    if ESTIMATE not in bag or TRUTH not in bag or not len(bag[ESTIMATE]) or not len(bag[TRUTH]):
+        return None
+    estimate, truth = bag[ESTIMATE], bag[TRUTH]
+    t_estimate, t_truth = estimate.stamp(), truth.stamp()
+    keep = t_estimate >= t_truth[0]
+    if not keep.any():
+        return None
+    index = np.clip(np.searchsorted(t_truth, t_estimate[keep], side="right") - 1, 0, len(t_truth) - 1)
+    p_estimate, p_truth = _positions(estimate)[keep], _positions(truth)[index]
+    q_estimate, q_truth = _quaternions(estimate)[keep], _quaternions(truth)[index]
+    error = p_estimate - p_truth
+    horizontal = np.linalg.norm(error[:, :2], axis=1)
+    heading = np.angle(np.exp(1j * (_yaw(q_estimate) - _yaw(q_truth))))
+    tilt = np.arccos(np.clip(np.sum(_tilt_axis(q_estimate) * _tilt_axis(q_truth), axis=1), -1.0, 1.0))
+    path = _positions(truth)[:, :2]
+    walked = float(np.sum(np.linalg.norm(np.diff(path[index[0] :], axis=0), axis=1)))
+    covariance = np.asarray(estimate.field("pose.covariance"))[keep]
+    valid = covariance[:, 0] < INVALID_VARIANCE
+    return {
+        "samples": int(keep.sum()),
+        "valid_fraction": float(valid.mean()),
+        "position_error_rms": float(np.sqrt(np.mean(np.sum(error**2, axis=1)))),
+        "position_error_max": float(np.linalg.norm(error, axis=1).max()),
+        "position_error_final": float(np.linalg.norm(error[-1])),
+        "height_error_max": float(np.abs(error[:, 2]).max()),
+        "distance_walked": walked,
+        "drift_per_metre": float(horizontal[-1] / walked) if walked > 0.05 else None,  # None: stood still
+        "heading_error_max_deg": math.degrees(float(np.abs(heading).max())),
+        "heading_error_final_deg": math.degrees(float(abs(heading[-1]))),
+        "tilt_error_max_deg": math.degrees(float(tilt.max())),
+    }

@@ -1,0 +1,74 @@
+"""The estimator's shadow-mode errors on synthetic recordings with a known answer (no ROS):
+a constant offset, a heading error, a drift over a walked path."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace as Ns
+
+import numpy as np
+import pytest
+
+from curtainbot_bags.bag_reader import TopicData
+from curtainbot_bringup.estimation_metrics import ESTIMATE, TRUTH, estimation_summary
+
+
+def _odometry(t: float, position, yaw: float, invalid: bool = False) -> Ns:
+    covariance = np.zeros(36)
+    covariance[0] = 1.0e6 + 1.0 if invalid else 1e-6
+    return Ns(
+        header=Ns(stamp=Ns(sec=int(t), nanosec=round((t - int(t)) * 1e9))),
+        pose=Ns(
+            pose=Ns(
+                position=Ns(x=position[0], y=position[1], z=position[2]),
+                orientation=Ns(w=math.cos(yaw / 2), x=0.0, y=0.0, z=math.sin(yaw / 2)),
+            ),
+            covariance=covariance,
+        ),
+    )
+
+
+def _topic(name: str, messages: list) -> TopicData:
+    return TopicData(name, "nav_msgs/msg/Odometry", np.arange(len(messages), dtype=np.int64), messages, lambda m: m)
+
+
+def _bag(truth, estimate, times) -> dict:
+    return {
+        TRUTH: _topic(TRUTH, [_odometry(t, *truth(t)) for t in times]),
+        ESTIMATE: _topic(ESTIMATE, [_odometry(t + 1e-4, *estimate(t)) for t in times[5:]]),
+    }
+
+
+def test_a_drifting_estimate_on_a_walk() -> None:
+    times = np.arange(0.0, 10.0, 0.01)
+
+    def truth(t: float):  # 1 m in 10 s
+        return np.array([0.1 * t, 0.0, 0.9]), 0.0
+
+    def estimate(t: float):  # 1 mm/m ahead, 2 mm high, heading drifting 0.05 deg/s
+        return np.array([0.101 * t, 0.0, 0.9 + 0.002]), math.radians(0.05) * t
+
+    summary = estimation_summary(_bag(truth, estimate, times))
+    final = times[-1]
+    assert summary["position_error_final"] == pytest.approx(math.hypot(0.001 * final, 0.002), rel=1e-6)
+    assert summary["height_error_max"] == pytest.approx(0.002, abs=1e-9)
+    assert summary["distance_walked"] == pytest.approx(0.1 * (final - times[5]), rel=1e-6)
+    assert summary["drift_per_metre"] == pytest.approx(0.001 * final / (0.1 * (final - times[5])), rel=1e-6)
+    assert summary["heading_error_final_deg"] == pytest.approx(0.05 * final, rel=1e-6)
+    assert summary["tilt_error_max_deg"] == pytest.approx(0.0, abs=1e-6)
+    assert summary["valid_fraction"] == 1.0 and summary["samples"] == len(times) - 5
+
+
+def test_standing_still_has_no_drift_per_metre_and_invalid_samples_are_counted() -> None:
+    times = np.arange(0.0, 2.0, 0.01)
+    topics = _bag(lambda t: (np.zeros(3), 0.3), lambda t: (np.array([0.003, 0.0, 0.0]), 0.3), times)
+    topics[ESTIMATE].messages[-20:] = [_odometry(t, np.zeros(3), 0.3, invalid=True) for t in times[-20:]]
+    summary = estimation_summary(topics)
+    assert summary["drift_per_metre"] is None and summary["position_error_rms"] == pytest.approx(
+        0.003 * math.sqrt((len(times) - 25) / (len(times) - 5)), rel=1e-6
+    )
+    assert summary["valid_fraction"] == pytest.approx(1.0 - 20 / (len(times) - 5))
+
+
+def test_no_estimate_no_summary() -> None:
+    assert estimation_summary({TRUTH: _topic(TRUTH, [])}) is None
