@@ -147,7 +147,9 @@ class SimulationNode(Node):
         self._odometry = Odometry()
         self._odometry.header.frame_id = "odom"
         self._odometry.child_frame_id = "base_link"
-        self.imu_pub = self.create_publisher(Imu, "imu/data", qos)
+        # Every IMU sample counts (the estimator integrates them): a queue, not only the newest.
+        imu_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.imu_pub = self.create_publisher(Imu, "imu/data", imu_qos)
         self._imu = self._imu_message()
         self.wall_start = time.monotonic()
         self.sim_start = self.machine.time
