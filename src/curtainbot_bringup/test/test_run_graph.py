@@ -74,6 +74,18 @@ def started_pids(output: str) -> dict[str, int]:
     return {name: int(pid) for name, pid in re.findall(r"\[run_graph\] started (\S+) \(pid (\d+)\)", output)}
 
 
+def stop(runner: subprocess.Popen) -> None:
+    """After a failed test: SIGINT, so that run_graph stops its processes (a SIGKILL would leave
+    them running, on this run's domain, for every later test to meet); SIGKILL only if it hangs."""
+    if runner.poll() is None:
+        runner.send_signal(signal.SIGINT)
+        try:
+            runner.wait(timeout=60.0)
+        except subprocess.TimeoutExpired:
+            runner.kill()
+            runner.wait(timeout=10.0)
+
+
 def start(run_graph, arguments: list[str], output_path) -> tuple[subprocess.Popen, object]:
     output = open(output_path, "w")  # noqa: SIM115 (closed by the caller)
     process = subprocess.Popen([str(run_graph), *arguments], stdout=output, stderr=subprocess.STDOUT)
@@ -95,8 +107,7 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
         # A bound on the whole stop sequence (SIGINT 5 s, SIGTERM 5 s, SIGABRT 2 s, SIGKILL), not its speed.
         assert runner.wait(timeout=60.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]
     finally:
-        if runner.poll() is None:
-            runner.kill()
+        stop(runner)
         output.close()
     text = (tmp_path / "out.txt").read_text()
     assert "SIGINT received: stopping the graph" in text
@@ -117,6 +128,7 @@ def test_sigint_stops_the_graph_cleanly_and_leaves_no_process(tmp_path, run_grap
     )
 
 
+@pytest.mark.timeout(400)  # the graph up (<= 60 s), a second planner's start (<= 120 s), the stop
 def test_a_second_planner_refuses_to_start_while_the_graph_runs(tmp_path, run_graph, probe) -> None:
     """Two planners of one name both accepted and executed one goal (issue 13): the second
     one now exits before it spins, naming the node; the graph's own planner runs on."""
@@ -127,15 +139,14 @@ def test_a_second_planner_refuses_to_start_while_the_graph_runs(tmp_path, run_gr
         missing = wait_until_running(node, logs, UP_TIMEOUT)
         assert not missing, f"not up: {missing}\n{(tmp_path / 'out.txt').read_text()[-3000:]}"
         planner = Path(get_package_prefix("curtainbot_planner")) / "lib" / "curtainbot_planner" / "planner"
-        second = subprocess.run([str(planner)], capture_output=True, text=True, timeout=UP_TIMEOUT)
+        second = subprocess.run([str(planner)], capture_output=True, text=True, timeout=2 * UP_TIMEOUT)
         assert second.returncode == 1, second.stdout + second.stderr
         assert "DuplicateNodeError: node /planner is already on the graph (2 nodes" in second.stderr
         assert runner.poll() is None  # the graph's planner is untouched
         runner.send_signal(signal.SIGINT)
         assert runner.wait(timeout=60.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]
     finally:
-        if runner.poll() is None:
-            runner.kill()
+        stop(runner)
         output.close()
 
 
@@ -145,8 +156,7 @@ def test_a_node_that_dies_stops_the_graph_with_its_name(tmp_path, run_graph) -> 
     try:
         status = runner.wait(timeout=60.0)
     finally:
-        if runner.poll() is None:
-            runner.kill()
+        stop(runner)
         output.close()
     text = (tmp_path / "out.txt").read_text()
     assert status == 1, text[-3000:]

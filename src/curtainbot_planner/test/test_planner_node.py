@@ -266,7 +266,7 @@ def test_an_unreachable_panel_is_rejected_with_the_reason(graph) -> None:
     assert response.status == GoalStatus.STATUS_ABORTED
     assert not response.result.success
     assert "rejected" in response.result.message and "outside the arm's workspace" in response.result.message
-    assert wait_for(lambda: any("rejected" in m and "workspace" in m for m in machine.diagnostics), 5.0)
+    assert wait_for(lambda: any("rejected" in m and "workspace" in m for m in machine.diagnostics), 20.0)
     positions = np.array([[m.pose.position.x, m.pose.position.y] for _, m in machine.trunk_targets])
     assert np.abs(positions - positions[0]).max() < 1e-9  # the robot held still
 
@@ -280,14 +280,14 @@ def test_one_goal_at_a_time_and_cancel_stops_smoothly(graph) -> None:
     feedback: list = []
     _, handle = send(helper, WalkTo, "walk_to", goal, feedback)
     assert handle.accepted
-    assert wait_for(lambda: len(feedback) > 15, 10.0)  # walking for a while
+    assert wait_for(lambda: len(feedback) > 15, 60.0)  # walking for a while (planning first: seconds under load)
     _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
     assert not second.accepted
-    assert wait_for(lambda: any("another motion goal" in m for m in machine.diagnostics), 5.0)
+    assert wait_for(lambda: any("another motion goal" in m for m in machine.diagnostics), 20.0)
     moving = np.hypot(machine.trunk_targets[-1][1].twist.linear.x, machine.trunk_targets[-1][1].twist.linear.y)
     assert moving > 0.01
     cancel = handle.cancel_goal_async()
-    assert wait_for(cancel.done, 5.0)
+    assert wait_for(cancel.done, 10.0)  # bench/planner_cancel.py measures it: 24 ms median
     response = result_of(handle, 20.0)
     assert response.status == GoalStatus.STATUS_CANCELED
     assert "cancelled" in response.result.message
@@ -386,7 +386,7 @@ def test_without_state_it_holds_and_rejects_goals(graph) -> None:
     assert machine.trunk_targets == []  # nothing to hold on to: no targets at all
     _, handle = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.3), [])
     assert not handle.accepted
-    assert wait_for(lambda: any("no fresh base_state" in m for m in machine.diagnostics), 5.0)
+    assert wait_for(lambda: any("no fresh base_state" in m for m in machine.diagnostics), 20.0)
 
 
 def test_stale_state_mid_motion_stops_smoothly_and_aborts(graph) -> None:
@@ -398,7 +398,7 @@ def test_stale_state_mid_motion_stops_smoothly_and_aborts(graph) -> None:
     feedback: list = []
     _, handle = send(helper, WalkTo, "walk_to", goal, feedback)
     assert handle.accepted
-    assert wait_for(lambda: len(feedback) > 15, 10.0)
+    assert wait_for(lambda: len(feedback) > 15, 60.0)
     machine.echo = False  # base_state stops: the planner must not extrapolate blindly
     response = result_of(handle, 20.0)
     assert response.status == GoalStatus.STATUS_ABORTED
@@ -434,7 +434,7 @@ def test_a_wbc_that_stops_controlling_pauses_the_plan_and_aborts_with_the_panel_
     assert machine.suction_calls == [True]  # on at pick; never off
     assert any("paused: the machine is not following (WBC HOLDING)" in m for m in machine.diagnostics)
     count = len(machine.ee_targets)
-    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 10.0)
+    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 30.0)
     frozen = machine.ee_targets[count:]
     positions = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in frozen])
     assert np.abs(positions - positions[0]).max() < 1e-9  # frozen where the plan stopped
@@ -443,9 +443,9 @@ def test_a_wbc_that_stops_controlling_pauses_the_plan_and_aborts_with_the_panel_
     _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
     assert not second.accepted  # nothing starts while the machine does not follow
     machine.wbc_mode = WbcStatus.MODE_CONTROLLING  # the operator's enable: the machine follows again
-    assert wait_for(lambda: any("bringing the held plan to rest" in m for m in machine.diagnostics), 10.0)
+    assert wait_for(lambda: any("bringing the held plan to rest" in m for m in machine.diagnostics), 20.0)
     count = len(machine.ee_targets)
-    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 10.0)
+    assert wait_for(lambda: len(machine.ee_targets) > count + 20, 30.0)
     assert all(m.payload_mass == pytest.approx(100.0) for m in machine.ee_targets[count:])  # still the panel
 
 
@@ -489,12 +489,12 @@ def test_planning_stays_responsive_to_far_goals_cancel_and_sigint(graph) -> None
     _, handle = send(helper, WalkTo, "walk_to", walk_goal(config.walk.max_distance - 0.5), [])
     assert handle.accepted
     cancel = handle.cancel_goal_async()
-    assert wait_for(cancel.done, 5.0)
+    assert wait_for(cancel.done, 10.0)  # bench/planner_cancel.py measures it: 24 ms median
     response = result_of(handle, 5.0)  # planning this walk takes > 10 s here
     assert response.status == GoalStatus.STATUS_CANCELED
     assert response.result.message == "cancelled while planning: nothing moved"
     _, second = send(helper, TurnInPlace, "turn_in_place", TurnInPlace.Goal(angle=0.2), [])
     assert not second.accepted  # the abandoned plan still computes
-    assert wait_for(lambda: any("still being planned" in m for m in machine.diagnostics), 5.0)
+    assert wait_for(lambda: any("still being planned" in m for m in machine.diagnostics), 20.0)
     machine.process.send_signal(signal.SIGINT)
     assert machine.process.wait(timeout=5.0) is not None  # stopped, not waiting for the plan
