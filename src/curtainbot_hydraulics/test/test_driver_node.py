@@ -31,6 +31,10 @@ from curtainbot_ros_tools.lifecycle_client import LifecycleClient
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
 
+# [s] of the simulated machine's time, for the tests that trip the watchdog: three of its largest
+# steps (a stalled executor makes it catch up by at most 50 ms a step), so no stall trips it.
+WATCHDOG_TIMEOUT = 0.15
+
 
 class Sniffer(can.Listener):
     """Every frame seen on the channels, with python-can's receive timestamp [s, time.time()]."""
@@ -229,14 +233,14 @@ def test_commands_reach_the_bus_and_states_converge(machine, robot) -> None:
 
 
 def test_watchdog_holds_and_estop_goes_out_within_one_period(machine) -> None:
-    m = machine(command_timeout=0.05)
+    m = machine(command_timeout=WATCHDOG_TIMEOUT)
     m.enable_and_follow()
     m.target = None
-    assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
+    assert m.spin(5.0, lambda: m.state() == "ENABLED/HOLD")
     # Never before the timeout; after it, within the control timer's period plus the latency of one
     # shared executor thread on a loaded CI machine (the fake-clock core test bounds it exactly).
     silence = m.driver.core.watchdog_tripped_at - m.driver.core.last_command_time
-    assert 0.05 <= silence < 0.05 + 0.2
+    assert WATCHDOG_TIMEOUT <= silence < WATCHDOG_TIMEOUT + 0.2
     assert m.driver.core.stats["watchdog_trips"] == 1
     m.spin(0.1)
     quiet = time.time()
@@ -360,7 +364,7 @@ def test_can_traffic_is_logged(machine, tmp_path) -> None:
 
 @pytest.mark.parametrize("offset", [-1.0, 1.0, -1000.0, 1000.0], ids=["stale", "future", "very_old", "far_future"])
 def test_commands_with_stale_or_future_stamps_are_rejected(machine, offset) -> None:
-    m = machine(command_timeout=0.05)
+    m = machine(command_timeout=WATCHDOG_TIMEOUT)
     m.enable_and_follow()
     m.stamp_offset = offset
     assert m.spin(2.0, lambda: m.state() == "ENABLED/HOLD"), "the watchdog holds: no command is accepted"
@@ -381,12 +385,12 @@ def _values(m: Machine, name: str) -> dict[str, str]:
 
 
 def test_resume_after_a_watchdog_hold_needs_an_enable_and_driver_status_says_so(machine) -> None:
-    m = machine(command_timeout=0.05)
+    m = machine(command_timeout=WATCHDOG_TIMEOUT)
     m.enable_and_follow()
     assert m.spin(2.0, lambda: m.status and m.status[-1].active and not m.status[-1].enable_required)
     target = m.target
     m.target = None
-    assert m.spin(1.0, lambda: m.state() == "ENABLED/HOLD")
+    assert m.spin(5.0, lambda: m.state() == "ENABLED/HOLD")
     m.target = target
     assert m.spin(2.0, lambda: m.status and m.status[-1].enable_required and not m.status[-1].active)
     m.spin(0.5)
