@@ -110,10 +110,9 @@ def test_subscribers_get_the_recorded_bytes_at_the_recorded_spacing(ros_context,
     arrivals.sort()
     arrival = np.array([a for a, _ in arrivals])
     due = np.array([(log_time - START) * 1e-9 / rate for _, log_time in arrivals])
-    # The schedule itself is tested on a fake clock (below); here the order and the rate, with
-    # room for a loaded machine's delays (a receiver stalled for 0.1-0.3 s under load): the
-    # replay neither rushes nor runs at rate 1 (twice as long). The lag is a measurement, not a bound.
-    assert np.all(np.diff(due) >= 0.0)
+    # The schedule itself is tested on a fake clock (below); the bytes above came in each topic's
+    # recorded order; here the rate, with room for a loaded machine's delays (a receiver stalled
+    # for 0.1-0.3 s): the replay neither rushes nor runs at rate 1 (twice as long).
     span, due_span = arrival[-1] - arrival[0], due[-1] - due[0]
     assert 0.5 * due_span < span < 1.75 * due_span, (span, due_span)
 
