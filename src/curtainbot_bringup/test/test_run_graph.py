@@ -139,9 +139,15 @@ def test_a_second_planner_refuses_to_start_while_the_graph_runs(tmp_path, run_gr
         missing = wait_until_running(node, logs, UP_TIMEOUT)
         assert not missing, f"not up: {missing}\n{(tmp_path / 'out.txt').read_text()[-3000:]}"
         planner = Path(get_package_prefix("curtainbot_planner")) / "lib" / "curtainbot_planner" / "planner"
-        second = subprocess.run([str(planner)], capture_output=True, text=True, timeout=2 * UP_TIMEOUT)
-        assert second.returncode == 1, second.stdout + second.stderr
-        assert "DuplicateNodeError: node /planner is already on the graph (2 nodes" in second.stderr
+        second = subprocess.Popen([str(planner)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            text, _ = second.communicate(timeout=2 * UP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            second.send_signal(signal.SIGINT)  # it missed the graph's planner and spins: stop it cleanly
+            text, _ = second.communicate(timeout=30.0)
+            pytest.fail(f"a second planner started beside the graph's:\n{text[-3000:]}")
+        assert second.returncode == 1, text
+        assert "DuplicateNodeError: node /planner is already on the graph (2 nodes" in text
         assert runner.poll() is None  # the graph's planner is untouched
         runner.send_signal(signal.SIGINT)
         assert runner.wait(timeout=60.0) == 0, (tmp_path / "out.txt").read_text()[-3000:]

@@ -10,6 +10,7 @@ sent and received (all channels) goes to a python-can writer (.blf, .asc, .log, 
 from __future__ import annotations
 
 import contextlib
+import math
 import queue
 import threading
 import time
@@ -74,14 +75,16 @@ class _QueueListener(can.Listener):
 
 
 def _start_measurement(writer: can.Listener, now: float) -> None:
-    """Start the log's time base now [s, epoch]. python-can's ASC and BLF writers take it from
-    the first frame logged; the channels' threads log out of order by a few ms, and a frame
-    older than that start is written as an absolute time in ASC (read back as twice the epoch)
-    and cannot be written in BLF."""
+    """Start the log's time base at the whole second before now [s, epoch]. python-can's ASC and
+    BLF writers take it from the first frame logged; the channels' threads log out of order by a
+    few ms, and a frame older than that start is written as an absolute time in ASC (read back as
+    twice the epoch) and cannot be written in BLF. A whole second, because python-can 4.6.1 writes
+    the ASC header's milliseconds without their leading zeros (.056 as .56: read back 0.5 s late)."""
+    start = float(math.floor(now))
     if isinstance(writer, can.ASCWriter):
-        writer.log_event("CAN log opened", timestamp=now)
+        writer.log_event("CAN log opened", timestamp=start)
     elif isinstance(writer, can.BLFWriter) and writer.start_timestamp is None:
-        writer.start_timestamp = int(now * 1000) / 1000  # its own millisecond resolution
+        writer.start_timestamp = start
 
 
 class _LockedWriter(can.Listener):

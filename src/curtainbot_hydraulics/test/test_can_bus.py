@@ -88,3 +88,23 @@ def test_reopen_backs_off_exponentially(buses) -> None:
     gaps = [b - a for a, b in itertools.pairwise(times)]
     assert gaps == pytest.approx([0.1, 0.2], abs=0.011)  # 0.05 s first, doubled per failed attempt (max 0.4 s)
     assert times[0] == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf"])
+@pytest.mark.parametrize("opened_at", [1797905055.056, 1797905055.004, 1797905055.999])
+def test_the_log_gives_back_each_frames_time(buses, channel_names, tmp_path, monkeypatch, suffix, opened_at) -> None:
+    """Times whose milliseconds have leading zeros, read back by python-can's own reader."""
+    import curtainbot_hydraulics.can_bus as can_bus
+
+    sent_at = iter(opened_at + 0.0005 * k for k in itertools.count(1))
+    monkeypatch.setattr(can_bus, "time", type("Clock", (), {"time": staticmethod(lambda: next(sent_at))}))
+    log = tmp_path / f"can{suffix}"
+    bus_set = buses(log_file=str(log))  # opened at `opened_at`, then every frame sent 0.5 ms later
+    bus_set.open(0.0)
+    for k in range(3):
+        bus_set.send(0, 0x100 + k, bytes([k]))
+    bus_set.close()
+    with can.LogReader(str(log), **({"relative_timestamp": False} if suffix == ".asc" else {})) as reader:
+        times = {m.arbitration_id: m.timestamp for m in reader if not m.is_error_frame}
+    expected = {0x100 + k: opened_at + 0.0005 * (k + 2) for k in range(3)}  # the writer's start took one tick
+    assert times == pytest.approx(expected, abs=2e-5)  # BLF keeps 10 us

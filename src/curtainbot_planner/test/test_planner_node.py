@@ -314,10 +314,11 @@ def test_install_panel_runs_its_phases_and_docks(graph) -> None:
     assert _phase_sequence(feedback) == ["pick", "lift", "approach", "align", "dock", "transfer", "release", "retract"]
     # tracked while docking: dock starts as soon as the echo, settling after align's fast move, is within align's
     # 5 mm, and the echo lags the 8 mm/s dock by up to ~0.5 s on a loaded 2-core machine (measured: 5.4 mm at the
-    # dock's start, 4.4 mm in its middle, 0.1 mm at its end)
+    # dock's start, 4.4 mm in its middle, 0.1 mm at its end; a stall of this process adds lag x 8 mm/s at any time,
+    # so the bounds are on the median and the end)
     docking = [f.position_error for f in feedback if f.phase == "dock"]
     trace = [round(e * 1000, 1) for e in docking]
-    assert float(np.median(docking)) < 0.005 and max(docking) < 0.010, trace
+    assert float(np.median(docking)) < 0.005 and docking[-1] < 0.003, trace
     assert machine.suction_calls == [True, False]  # on at pick, off once at the release (the gate granted it)
     transfer = [m.payload_mass for m in machine.ee_targets if m.phase == "transfer"]
     assert transfer[0] == pytest.approx(100.0, abs=1.0) and transfer[-1] == pytest.approx(0.0, abs=1.0)

@@ -65,10 +65,37 @@ def test_the_same_name_in_another_namespace_and_a_lone_node_start(ros_context) -
         try:
             # The other one is discovered first, so "no duplicate" is a real answer, not a short wait.
             assert wait_until(lambda: discovered(alone, "/left/planner_ns"), DISCOVERY_TIMEOUT)
-            ensure_unique_node_name(alone, discovery_wait=0.5)
+            ensure_unique_node_name(alone, discovery_wait=0.5, max_wait=2.0)
             assert left.get_fully_qualified_name() == "/left/planner_ns"
         finally:
             alone.destroy_node()
+
+
+class _SlowGraph:
+    """A node whose graph comes in as on a loaded machine: another node after 0.4 s, the
+    duplicate after 0.6 s (its participant discovered last)."""
+
+    def __init__(self) -> None:
+        self.start = time.monotonic()
+
+    def get_fully_qualified_name(self) -> str:
+        return "/planner"
+
+    def get_node_names_and_namespaces(self) -> list[tuple[str, str]]:
+        waited = time.monotonic() - self.start
+        return [("planner", "/")] + [(n, "/") for n, at in (("wbc", 0.4), ("planner", 0.6)) if waited >= at]
+
+
+def test_the_check_waits_until_the_graph_seen_has_settled() -> None:
+    with pytest.raises(DuplicateNodeError, match="node /planner is already on the graph"):
+        ensure_unique_node_name(_SlowGraph(), discovery_wait=0.2, settle=0.3, max_wait=30.0)
+
+
+def test_a_lone_node_waits_its_longest() -> None:
+    graph = _SlowGraph()
+    graph.get_node_names_and_namespaces = lambda: [("planner", "/")]
+    ensure_unique_node_name(graph, discovery_wait=0.1, settle=0.1, max_wait=0.5)
+    assert time.monotonic() - graph.start >= 0.5
 
 
 def test_a_second_publisher_gives_one_warning_per_episode_and_a_diagnostic(ros_context, capfd) -> None:
