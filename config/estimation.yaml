@@ -8,8 +8,8 @@ noise:                        # continuous-time densities, and the start's stand
   accel_noise: 1.0e-3         # [m/s^2/sqrt(Hz)] velocity random walk (0.05 m/s/sqrt(h) is 8.3e-4)
   gyro_bias_walk: 1.0e-6      # [rad/s^2/sqrt(Hz)] bias instability (5 deg/h) as a random walk
   accel_bias_walk: 1.0e-5     # [m/s^3/sqrt(Hz)]
-  foot_walk: 1.0e-3           # [m/sqrt(s)] how far a stance foot may creep on the ground
-  foot_kinematics: 2.0e-3     # [m] a foot point's kinematic model error per axis (link lengths +-3 mm, joint zeros)
+  foot_walk: 3.0e-4           # [m/sqrt(s)] how far a stance foot may creep on the ground
+  foot_kinematics: 5.0e-4     # [m] a foot point's error per axis and sample; replayed wall_walking: 2 mm gave 3.0 mm RMS, 0.5 mm 1.7 mm
   initial_tilt: 0.02          # [rad] roll / pitch before the first kinematics update (the levelling's accelerometer bias: 1 mg = 1 mrad)
   initial_velocity: 0.01      # [m/s] standing at start
   initial_gyro_bias: 5.0e-4   # [rad/s] turn-on bias after the start-up's averaging
@@ -28,3 +28,10 @@ estimator:
   joint_timeout: 0.05         # [s] no joint state this long: invalid
   max_position_sigma: 0.05    # [m] beyond: invalid
   max_tilt_sigma: 0.02        # [rad] beyond: invalid
+  # The ground gives under a foot (pad, soil; the simulation's contact): its centre sinks F_z / k. Fitted in
+  # the simulation from /sim/foot_positions against the support force (wall_walking, 3500 stance samples):
+  # sinking = F_z / 6.45e5 + 0.5 mm above 1.5 kN, softer below. On the machine: stand on six legs, then
+  # on each tripod, and fit the feet's heights (total station on a prism) against the legs' loads.
+  ground_stiffness: 6.45e5    # [N/m]
+  measure_load: 1500.0        # [N] a foot is measured only while it carries this much (where the sinking is linear)
+  settle_time: 0.1            # [s] and once it has for this long: a touchdown is an impact for ~0.1 s

@@ -9,6 +9,13 @@ scenario's start pose), the height follows from the feet standing on the ground 
 Then every IMU sample propagates the EKF, and every joint state moves the rolling feet,
 detects contact and updates the EKF with the stance feet (the state at the latest IMU sample:
 at most one IMU period, 5 ms at 200 Hz, between the two).
+
+A foot on a pad and real ground sinks as it takes its load (the simulation's contact: 3 mm
+standing on six legs, up to 9 mm on a tripod): anchored at touchdown, that sinking would read
+as the base rising, a step at a time. Each foot is measured where its centre would be
+unloaded, raised by its vertical support force over `ground_stiffness`; the ground gives more
+than that under the first kilonewton, so a foot is anchored and measured only while it carries
+`measure_load` (a sinking model off by 0.5 mm at the anchoring is 0.5 mm of drift per step).
 """
 
 from __future__ import annotations
@@ -39,11 +46,17 @@ class EstimatorConfig:
     joint_timeout: float = 0.05  # [s] no joint state this long: invalid (the IMU alone drifts)
     max_position_sigma: float = 0.05  # [m] beyond: invalid
     max_tilt_sigma: float = 0.02  # [rad] beyond: invalid
+    ground_stiffness: float = math.inf  # [N/m] foot pad and ground: a foot's centre sinks F_z / k
+    measure_load: float = 0.0  # [N] a foot in contact is measured only while it carries this much
+    settle_time: float = 0.0  # [s] and once it has carried it this long (a touchdown's transient over)
 
     def validate(self) -> EstimatorConfig:
-        for name in ("joint_sigma", "init_duration", "max_imu_gap", "imu_timeout", "joint_timeout"):
+        for name in ("joint_sigma", "init_duration", "max_imu_gap", "imu_timeout", "joint_timeout", "ground_stiffness"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"estimation.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("measure_load", "settle_time"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"estimation.{name} must be >= 0, got {getattr(self, name)}")
         self.contact.validate()
         return self
 
@@ -78,6 +91,7 @@ class BaseEstimator:
         self.last_joints: float | None = None
         self.last_feet: np.ndarray | None = None  # (6, 3) base_link, the latest joint state's
         self.last_update: FootUpdate | None = None
+        self.loaded_since = np.full(len(self.legs.legs), np.inf)  # [s] each foot carrying measure_load since
         self.gap_problem = ""
         self.counts = {"imu": 0, "joints": 0, "imu_gaps": 0, "rejected_feet": 0, "out_of_order": 0}
 
@@ -111,17 +125,23 @@ class BaseEstimator:
         self.counts["joints"] += 1
         q = np.asarray(q, dtype=float)
         previous, self.last_joints = self.last_joints, stamp
-        self.last_feet = self.legs.foot_positions(q)
+        rotation = self.ekf.rotation if self.initialized else np.eye(3)  # before levelling: within a few deg
+        forces = self.legs.support_forces(q, np.asarray(effort, dtype=float)) @ rotation.T  # in odom
+        sinking = np.maximum(forces[:, 2], 0.0) / self.config.ground_stiffness
+        self.last_feet = self.legs.foot_positions(q) + np.outer(sinking, rotation[2])  # unloaded, base_link
         if not self.initialized:
             return None
         ekf = self.ekf
         if previous is not None and stamp > previous:
             rolling = self.legs.rolling_velocities(q, qd, ekf.rotation, ekf.angular_velocity)
             ekf.move_feet(rolling * (stamp - previous))
-        forces = self.legs.support_forces(q, effort) @ ekf.rotation.T  # in odom
         in_contact = self.contact.update(forces[:, 2], self.scheduled_stance)
+        loaded = in_contact & (forces[:, 2] >= self.config.measure_load)
+        self.loaded_since[~loaded] = np.inf
+        self.loaded_since[loaded] = np.minimum(self.loaded_since[loaded], stamp)
+        settled = stamp - self.loaded_since >= self.config.settle_time
         covariances = self.legs.foot_covariances(q, self.config.joint_sigma)
-        self.last_update = ekf.update_feet(self.last_feet, covariances, in_contact)
+        self.last_update = ekf.update_feet(self.last_feet, covariances, settled)
         self.counts["rejected_feet"] += int(self.last_update.rejected.sum())
         return self.last_update
 

@@ -102,3 +102,81 @@ def test_contact_thresholds_follow_the_schedule_with_hysteresis() -> None:
     assert list(detector.update([900.0, 900.0], None)) == [True, True], "no schedule: every leg a stance leg"
     with pytest.raises(ValueError, match="stance_on"):
         ContactThresholds(stance_on=2000.0, swing_on=1000.0).validate()
+
+
+def _tripod_walk_in_place(estimator: BaseEstimator, q0: np.ndarray, stiffness: float, cycles: int) -> float:
+    """A base that stands still, level, while its load goes from one tripod to the other and each
+    tripod lifts its feet 5 cm in turn, on ground that gives F / `stiffness` under a foot: the
+    joint states of that motion (leg IK), the efforts of those loads. Returns the base's height."""
+    legs, ramp, swing, total = estimator.legs, 60, 120, 6 * 2000.0  # ramp, swing: samples at 200 Hz
+    nominal = legs.foot_positions(q0)  # in base_link
+    height = float(np.mean(legs.foot_radius - nominal[:, 2])) - 2000.0 / stiffness
+    tripods = (np.array([0, 2, 4]), np.array([1, 3, 5]))
+    loads = np.full(6, 2000.0)
+    t = 0.0
+
+    def sample(loads: np.ndarray, lift: np.ndarray, stance: np.ndarray) -> None:
+        nonlocal t
+        feet = nominal.copy()
+        feet[:, 2] = legs.foot_radius - loads / stiffness + lift - height  # centres in base_link
+        q = q0.copy()
+        effort = np.zeros_like(q0)
+        for k, leg in enumerate(legs.legs):
+            index = legs.joint_index[k]
+            q[index] = leg.inverse_in_base(feet[k], check_limits=False)
+            effort[index] = -leg.jacobian_in_base(q[index]).T @ np.array([0.0, 0.0, loads[k]])
+        estimator.on_schedule(stance)
+        estimator.on_imu(t, np.zeros(3), np.array([0.0, 0.0, G]))
+        estimator.on_joints(t, q, np.zeros_like(q), effort)
+        t += 0.005
+
+    for _ in range(200):  # standing on six legs: the start-up
+        sample(loads, np.zeros(6), np.ones(6, dtype=bool))
+    for cycle in range(2 * cycles):
+        carrying, lifting = tripods[cycle % 2], tripods[(cycle + 1) % 2]
+        start = loads.copy()
+        target = np.zeros(6)
+        target[carrying] = total / 3
+        for k in range(ramp):  # the load goes over to the carrying tripod
+            loads = start + (target - start) * (k + 1) / ramp
+            sample(loads, np.zeros(6), loads > 0.0)
+        stance = np.zeros(6, dtype=bool)
+        stance[carrying] = True
+        for k in range(swing):
+            lift = np.zeros(6)
+            lift[lifting] = 0.05 * np.sin(np.pi * (k + 1) / swing)
+            sample(loads, lift, stance)
+    sample(loads, np.zeros(6), np.ones(6, dtype=bool))
+    return height
+
+
+def test_feet_sinking_under_their_load_do_not_lift_the_estimate(robot) -> None:
+    """Each touchdown anchors a foot before it has taken its load; unmodelled, its sinking reads as
+    the base rising at every step (seen in simulation: 0.4 mm/s while walking)."""
+    stiffness = 6.0e5  # [N/m]: 6.7 mm under a tripod's 4 kN
+    errors = {}
+    for modelled in (True, False):
+        estimator = BaseEstimator(EstimatorConfig(ground_stiffness=stiffness if modelled else np.inf), robot)
+        height = _tripod_walk_in_place(estimator, standing_q(robot), stiffness, cycles=4)
+        estimate = estimator.estimate(estimator.last_imu)
+        assert estimate.valid, estimate.problems
+        errors[modelled] = estimate.position - np.array([0.0, 0.0, height])
+    assert np.abs(errors[True]).max() < 0.5e-3, errors
+    assert errors[False][2] > 2 * abs(errors[True][2]) + 0.5e-3, errors  # what the model removes
+
+
+def test_a_foot_is_measured_once_it_has_carried_its_load_for_the_settle_time(robot) -> None:
+    config = EstimatorConfig(measure_load=1500.0, settle_time=0.1)
+    estimator = BaseEstimator(config, robot)
+    q = standing_q(robot)
+    t = feed(estimator, q, stand_efforts(estimator, q, 2000.0), np.eye(3), 1.0)
+    assert estimator.ekf.in_contact.all()
+    light = stand_efforts(estimator, q, 2000.0)
+    index = estimator.legs.joint_index[0]
+    light[index] = stand_efforts(estimator, q, 1200.0)[index]  # in contact (> 800 N), not loaded enough
+    t = feed(estimator, q, light, np.eye(3), 0.2, t0=t)
+    assert estimator.contact.in_contact[0] and not estimator.ekf.in_contact[0]
+    t = feed(estimator, q, stand_efforts(estimator, q, 2000.0), np.eye(3), 0.05, t0=t)
+    assert not estimator.ekf.in_contact[0], "loaded for 0.05 s of the 0.1 s"
+    feed(estimator, q, stand_efforts(estimator, q, 2000.0), np.eye(3), 0.1, t0=t)
+    assert estimator.ekf.in_contact.all()

@@ -89,7 +89,8 @@ def test_a_standing_machine_gets_a_valid_base_state_at_its_start_pose(probe) -> 
     msg = probe.odometry[-1]
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     p, o = msg.pose.pose.position, msg.pose.pose.orientation
-    height = np.mean(probe.estimator.estimator.legs.foot_radius - probe.feet[:, 2])
+    sinking = 2000.0 / probe.estimator.estimator.config.ground_stiffness  # each leg's load on config's ground
+    height = np.mean(probe.estimator.estimator.legs.foot_radius - probe.feet[:, 2]) - sinking
     np.testing.assert_allclose([p.x, p.y, p.z], [2.0, 0.0, height], atol=1e-3)
     np.testing.assert_allclose([o.x, o.y, o.z, o.w], [0.0, 0.0, np.sin(0.25), np.cos(0.25)], atol=1e-4)
     covariance = np.array(msg.pose.covariance).reshape(6, 6)
