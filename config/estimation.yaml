@@ -10,7 +10,7 @@ noise:                        # continuous-time densities, and the start's stand
   accel_bias_walk: 1.0e-5     # [m/s^3/sqrt(Hz)]
   foot_walk: 3.0e-4           # [m/sqrt(s)] how far a stance foot may creep on the ground
   foot_kinematics: 5.0e-4     # [m] a foot point's error per axis and sample; replayed wall_walking: 2 mm gave 3.0 mm RMS, 0.5 mm 1.7 mm
-  initial_tilt: 0.02          # [rad] roll / pitch before the first kinematics update (the levelling's accelerometer bias: 1 mg = 1 mrad)
+  initial_tilt: 0.01          # [rad] roll / pitch before the first kinematics update (the levelling's accelerometer bias: 1 mg = 1 mrad); below max_tilt_sigma
   initial_velocity: 0.01      # [m/s] standing at start
   initial_gyro_bias: 5.0e-4   # [rad/s] turn-on bias after the start-up's averaging
   initial_accel_bias: 0.02    # [m/s^2] 2 mg

@@ -75,4 +75,5 @@ plausibility:
   foot_velocity: 1.5                # [m/s] every foot's target (nominal <= 0.56)
   foot_acceleration: 3.0            # [m/s^2] (nominal <= 0.93)
   max_future_stamp: 0.05            # [s] an input's stamp at most this far ahead of the WBC's clock
+  base_position_sigma: 0.05         # [m] base_state's position sigma (its covariance) at most; the estimator's bound, same
   frame_id: odom                    # header.frame_id of the targets and base_state

@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "run_graph = curtainbot_bringup.run_graph:main",
             "run_scenario = curtainbot_bringup.scenario_runner:main",
+            "estimation_replay = curtainbot_bringup.estimation_replay:main",
         ]
     },
 )

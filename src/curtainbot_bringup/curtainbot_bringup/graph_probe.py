@@ -28,6 +28,34 @@ def wait_for_nodes(node: Node, names: Iterable[str], timeout: float) -> set[str]
         time.sleep(0.05)
 
 
+TRUTH_PREFIX = "/sim/"  # the simulation's ground truth: for judging runs, never for control
+
+
+UNKNOWN_NAME = "_NODE_NAME_UNKNOWN_"  # rmw's name of an endpoint whose node info has not arrived
+
+
+def truth_subscribers(node: Node, allowed: Iterable[str], timeout: float = 10.0) -> dict[str, list[str]]:
+    """The nodes other than `allowed` (fully qualified) subscribed to a topic of the simulation's
+    truth, by topic: what the graph must never have (a controller that reads the simulator's
+    truth would pass in simulation and fail on the machine). An endpoint is discovered before
+    its node's name: unnamed ones are waited for up to `timeout` [s], then reported as such."""
+    allowed = set(allowed)
+    deadline = time.monotonic() + timeout
+    while True:
+        found: dict[str, list[str]] = {}
+        for topic, _ in node.get_topic_names_and_types():
+            if not topic.startswith(TRUTH_PREFIX):
+                continue
+            for info in node.get_subscriptions_info_by_topic(topic):
+                name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                if name not in allowed:
+                    found.setdefault(topic, []).append(name)
+        unnamed = any(UNKNOWN_NAME in name for names in found.values() for name in names)
+        if not unnamed or time.monotonic() >= deadline:
+            return found
+        time.sleep(0.05)
+
+
 def _call(executor: Executor, client, request, deadline: float):
     future = client.call_async(request)
     while not future.done() and time.monotonic() < deadline:

@@ -30,6 +30,7 @@ from curtainbot_bringup.estimation_metrics import START_POSE, estimation_summary
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.fault_injection import Fault, parse_fault
 from curtainbot_bringup.graph import Graph, build_graph
+from curtainbot_bringup.graph_probe import truth_subscribers
 from curtainbot_bringup.operator import Operator, Outcome, Progress
 from curtainbot_bringup.runner import GraphRunner
 from curtainbot_bringup.scenario_metrics import Metric, fault_scenario_metrics, scenario_metrics
@@ -38,6 +39,7 @@ from curtainbot_sim.scenarios import config_file, load_scenarios
 
 SETTLE_TIME = 1.0  # [s] of sim time between enabling and the goal
 AFTER_TIME = 0.5  # [s] of sim time recorded after the result
+TRUTH_READERS = ("/bag_recorder",)  # the recorder keeps the truth for the report; nothing else reads it
 WALL_TIMEOUT_FACTOR = 30.0  # the run gives up after this many wall seconds per sim second of its limit
 
 
@@ -138,6 +140,9 @@ def run_scenario(
             start = operator.progress.sim_time
             operator.wait_sim_time(start + SETTLE_TIME, runner.check, wall_timeout)
             operator.wait_controlling(runner.check)
+            readers = truth_subscribers(operator.node, TRUTH_READERS)
+            if readers:
+                raise GraphError(f"nodes subscribed to the simulation's truth: {readers}")
             sim_start, goal_wall = operator.progress.sim_time, time.monotonic()
             outcome = operator.run_goal(
                 scenario.goal,

@@ -41,7 +41,7 @@ class EkfNoise:
     accel_bias_walk: float = 1.0e-5  # [m/s^3/sqrt(Hz)]
     foot_walk: float = 1.0e-3  # [m/sqrt(s)] how far a stance foot may creep on the ground
     foot_kinematics: float = 2.0e-3  # [m] kinematic model error of a foot point, per axis
-    initial_tilt: float = 0.02  # [rad] roll / pitch (the heading starts exact: it defines odom)
+    initial_tilt: float = 0.01  # [rad] roll / pitch (the heading starts exact: it defines odom)
     initial_velocity: float = 0.01  # [m/s]
     initial_gyro_bias: float = 5.0e-4  # [rad/s] turn-on bias (about 100 deg/h)
     initial_accel_bias: float = 0.02  # [m/s^2] (2 mg)

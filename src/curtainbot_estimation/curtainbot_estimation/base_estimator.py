@@ -14,8 +14,10 @@ A foot on a pad and real ground sinks as it takes its load (the simulation's con
 standing on six legs, up to 9 mm on a tripod): anchored at touchdown, that sinking would read
 as the base rising, a step at a time. Each foot is measured where its centre would be
 unloaded, raised by its vertical support force over `ground_stiffness`; the ground gives more
-than that under the first kilonewton, so a foot is anchored and measured only while it carries
-`measure_load` (a sinking model off by 0.5 mm at the anchoring is 0.5 mm of drift per step).
+than that under the first kilonewton, so a foot is anchored and measured only once it has
+carried `measure_load` for `settle_time` (a sinking model off by 0.5 mm at the anchoring is
+0.5 mm of drift per step). What remains still ratchets the height up a little at each step
+(0.2 mm/s in one wall_walking run, none in another): the absolute fix is to bound it.
 """
 
 from __future__ import annotations
@@ -57,6 +59,11 @@ class EstimatorConfig:
         for name in ("measure_load", "settle_time"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"estimation.{name} must be >= 0, got {getattr(self, name)}")
+        if not self.noise.initial_tilt < self.max_tilt_sigma:
+            raise ValueError(
+                f"estimation: noise.initial_tilt ({self.noise.initial_tilt}) must be below max_tilt_sigma "
+                f"({self.max_tilt_sigma}), or every start is invalid until the feet are measured"
+            )
         self.contact.validate()
         return self
 
@@ -70,7 +77,7 @@ class BaseEstimate:
     angular_velocity: np.ndarray  # [rad/s] in base_link axes
     pose_covariance: np.ndarray  # 6x6: position in odom, rotation error in base axes
     twist_covariance: np.ndarray  # 6x6
-    in_contact: np.ndarray  # bool (6,)
+    in_contact: np.ndarray  # bool (6,): the feet standing (the ones measured are those settled under load)
     valid: bool
     problems: tuple[str, ...]  # why not valid, for diagnostics ("" when valid)
 
@@ -129,17 +136,17 @@ class BaseEstimator:
         forces = self.legs.support_forces(q, np.asarray(effort, dtype=float)) @ rotation.T  # in odom
         sinking = np.maximum(forces[:, 2], 0.0) / self.config.ground_stiffness
         self.last_feet = self.legs.foot_positions(q) + np.outer(sinking, rotation[2])  # unloaded, base_link
+        in_contact = self.contact.update(forces[:, 2], self.scheduled_stance)
+        loaded = in_contact & (forces[:, 2] >= self.config.measure_load)
+        self.loaded_since[~loaded] = np.inf
+        self.loaded_since[loaded] = np.minimum(self.loaded_since[loaded], stamp)
+        settled = stamp - self.loaded_since >= self.config.settle_time
         if not self.initialized:
             return None
         ekf = self.ekf
         if previous is not None and stamp > previous:
             rolling = self.legs.rolling_velocities(q, qd, ekf.rotation, ekf.angular_velocity)
             ekf.move_feet(rolling * (stamp - previous))
-        in_contact = self.contact.update(forces[:, 2], self.scheduled_stance)
-        loaded = in_contact & (forces[:, 2] >= self.config.measure_load)
-        self.loaded_since[~loaded] = np.inf
-        self.loaded_since[loaded] = np.minimum(self.loaded_since[loaded], stamp)
-        settled = stamp - self.loaded_since >= self.config.settle_time
         covariances = self.legs.foot_covariances(q, self.config.joint_sigma)
         self.last_update = ekf.update_feet(self.last_feet, covariances, settled)
         self.counts["rejected_feet"] += int(self.last_update.rejected.sum())
@@ -173,7 +180,6 @@ class BaseEstimator:
         z = float(np.mean(self.legs.foot_radius - feet_in_odom[:, 2]))  # feet on the ground plane z = 0
         self.ekf.initialize(rotation, np.array([x, y, z]))
         self.ekf.gyro_bias = gyro  # standing still: the mean rate is the turn-on bias
-        self.contact.in_contact[:] = False
         self.initialized = True
         self.gap_problem = ""
         self._init_samples = []
@@ -199,7 +205,7 @@ class BaseEstimator:
         tilt_sigma = math.sqrt(np.linalg.eigvalsh(tilt[:2, :2]).max())
         if tilt_sigma > c.max_tilt_sigma:
             problems.append(f"tilt sigma {tilt_sigma:.4f} rad > max_tilt_sigma {c.max_tilt_sigma} rad")
-        if not ekf.in_contact.any():
+        if not self.contact.in_contact.any():  # measured or not: a touchdown settling still stands
             problems.append("no foot in contact")
         return BaseEstimate(
             stamp=self.last_imu,
@@ -209,7 +215,7 @@ class BaseEstimator:
             angular_velocity=ekf.angular_velocity.copy(),
             pose_covariance=ekf.pose_covariance(),
             twist_covariance=ekf.twist_covariance(),
-            in_contact=ekf.in_contact.copy(),
+            in_contact=self.contact.in_contact.copy(),
             valid=not problems,
             problems=tuple(problems),
         )

@@ -7,7 +7,8 @@ Subscribes `imu/data` (sensor_msgs/Imu, the IMU's axes; orientation not used), `
 `base_state_topic`) after every IMU sample once started, and `diagnostics` (`base_estimator:
 state`: OK, or ERROR with the reasons while the estimate is invalid; the counters) at
 `diagnostics_rate`. An invalid estimate is still published, with its covariances inflated to
-1e6 so that no consumer mistakes it for a good one (the WBC holds on it as on a stale state).
+1e6 so that no consumer mistakes it for a good one (the WBC holds on it, a Rejection of
+base_state's `base_position_sigma`).
 Message stamps are the time base (the simulation's with use_sim_time).
 """
 
@@ -28,6 +29,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from curtainbot_estimation.base_estimator import BaseEstimate, BaseEstimator
 from curtainbot_estimation.estimation_config import load_estimation_config
+from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import SwingFootTargets
 from curtainbot_ros_tools.source_monitor import SourceMonitor
@@ -44,10 +46,6 @@ def default_estimation_config_path() -> Path:
     from ament_index_python.packages import get_package_share_directory
 
     return Path(get_package_share_directory("curtainbot_estimation")) / "config" / "estimation.yaml"
-
-
-def _time(stamp) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 class EstimatorNode(Node):
@@ -70,8 +68,7 @@ class EstimatorNode(Node):
 
         config = load_estimation_config(value("estimation_config") or default_estimation_config_path())
         robot = load_robot_config(value("robot_config") or default_config_path())
-        self.joint_names = list(robot.joint_names)
-        self.joint_order: tuple[tuple[str, ...], np.ndarray] | None = None  # (names as received, robot order)
+        self.joint_order = JointOrder(robot.joint_names)
         start = (value("start_x"), value("start_y"), value("start_yaw"))
         self.estimator = BaseEstimator(config, robot, start_xy_yaw=start)
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -89,63 +86,30 @@ class EstimatorNode(Node):
 
     # Callbacks -----------------------------------------------------------------------------
     def imu_callback(self, msg: Imu) -> None:
-        w, a = msg.angular_velocity, msg.linear_acceleration
-        gyro, accel = np.array([w.x, w.y, w.z]), np.array([a.x, a.y, a.z])
-        if not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
-            self._reject("imu/data with a non-finite value")
+        try:
+            stamp, gyro, accel = imu_sample(msg)
+        except ValueError as error:
+            self._reject(str(error))
             return
-        stamp = _time(msg.header.stamp)
         self.estimator.on_imu(stamp, gyro, accel)
         estimate = self.estimator.estimate(stamp)
         if estimate is not None:
-            self.odometry_pub.publish(self._fill(estimate, msg.header.stamp))
+            self.odometry_pub.publish(fill_odometry(self.odometry, estimate, msg.header.stamp))
 
     def joint_states_callback(self, msg: JointState) -> None:
-        order = self._order(tuple(msg.name))
-        n = len(self.joint_names)
-        if order is None or len(msg.position) != n or len(msg.velocity) != n or len(msg.effort) != n:
-            self._reject(f"joint_states with {len(msg.name)} names / {len(msg.position)} positions, expected {n}")
-            return
-        q, qd, effort = (np.asarray(v, dtype=float)[order] for v in (msg.position, msg.velocity, msg.effort))
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(effort))):
-            self._reject("joint_states with a non-finite value")
-            return
-        self.estimator.on_joints(_time(msg.header.stamp), q, qd, effort)
+        try:
+            self.estimator.on_joints(*self.joint_order.arrays(msg))
+        except ValueError as error:
+            self._reject(str(error))
 
     def schedule_callback(self, msg: SwingFootTargets) -> None:
-        self.estimator.on_schedule(np.array([foot.in_contact for foot in msg.feet]))
+        self.estimator.on_schedule(contact_schedule(msg))
 
     # Helpers -------------------------------------------------------------------------------
-    def _order(self, names: tuple[str, ...]) -> np.ndarray | None:
-        """Indices that put a message's joints in robot order (cached per name list)."""
-        if self.joint_order is None or self.joint_order[0] != names:
-            if sorted(names) != sorted(self.joint_names):
-                return None
-            self.joint_order = (names, np.array([names.index(name) for name in self.joint_names]))
-        return self.joint_order[1]
-
     def _reject(self, reason: str) -> None:
         self.rejected_messages += 1
         self.last_reason = reason
         self.get_logger().warning(f"rejected: {reason}", throttle_duration_sec=5.0)
-
-    def _fill(self, estimate: BaseEstimate, stamp) -> Odometry:
-        msg = self.odometry
-        msg.header.stamp = stamp
-        p, o = msg.pose.pose.position, msg.pose.pose.orientation
-        p.x, p.y, p.z = (float(v) for v in estimate.position)
-        quaternion = pin.Quaternion(estimate.rotation)
-        o.x, o.y, o.z, o.w = float(quaternion.x), float(quaternion.y), float(quaternion.z), float(quaternion.w)
-        v, w = msg.twist.twist.linear, msg.twist.twist.angular
-        v.x, v.y, v.z = (float(x) for x in estimate.linear_velocity)
-        w.x, w.y, w.z = (float(x) for x in estimate.angular_velocity)
-        pose_covariance, twist_covariance = estimate.pose_covariance, estimate.twist_covariance
-        if not estimate.valid:
-            pose_covariance = pose_covariance + INVALID_VARIANCE * np.eye(6)
-            twist_covariance = twist_covariance + INVALID_VARIANCE * np.eye(6)
-        msg.pose.covariance = pose_covariance.reshape(-1).tolist()
-        msg.twist.covariance = twist_covariance.reshape(-1).tolist()
-        return msg
 
     def publish_diagnostics(self) -> None:
         estimator = self.estimator
@@ -172,6 +136,25 @@ class EstimatorNode(Node):
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
+
+
+def fill_odometry(msg: Odometry, estimate: BaseEstimate, stamp) -> Odometry:
+    """`msg` (header frames set) filled with the estimate; an invalid one's covariances inflated."""
+    msg.header.stamp = stamp
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in estimate.position)
+    quaternion = pin.Quaternion(estimate.rotation)
+    o.x, o.y, o.z, o.w = float(quaternion.x), float(quaternion.y), float(quaternion.z), float(quaternion.w)
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    v.x, v.y, v.z = (float(x) for x in estimate.linear_velocity)
+    w.x, w.y, w.z = (float(x) for x in estimate.angular_velocity)
+    pose_covariance, twist_covariance = estimate.pose_covariance, estimate.twist_covariance
+    if not estimate.valid:
+        pose_covariance = pose_covariance + INVALID_VARIANCE * np.eye(6)
+        twist_covariance = twist_covariance + INVALID_VARIANCE * np.eye(6)
+    msg.pose.covariance = pose_covariance.reshape(-1).tolist()
+    msg.twist.covariance = twist_covariance.reshape(-1).tolist()
+    return msg
 
 
 def main(args: list[str] | None = None) -> int:

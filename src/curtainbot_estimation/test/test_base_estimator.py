@@ -155,14 +155,17 @@ def test_feet_sinking_under_their_load_do_not_lift_the_estimate(robot) -> None:
     the base rising at every step (seen in simulation: 0.4 mm/s while walking)."""
     stiffness = 6.0e5  # [N/m]: 6.7 mm under a tripod's 4 kN
     errors = {}
-    for modelled in (True, False):
-        estimator = BaseEstimator(EstimatorConfig(ground_stiffness=stiffness if modelled else np.inf), robot)
+    for case, config in {
+        "modelled": EstimatorConfig(ground_stiffness=stiffness),
+        "unmodelled": EstimatorConfig(),
+    }.items():
+        estimator = BaseEstimator(config, robot)
         height = _tripod_walk_in_place(estimator, standing_q(robot), stiffness, cycles=4)
         estimate = estimator.estimate(estimator.last_imu)
         assert estimate.valid, estimate.problems
-        errors[modelled] = estimate.position - np.array([0.0, 0.0, height])
-    assert np.abs(errors[True]).max() < 0.5e-3, errors
-    assert errors[False][2] > 2 * abs(errors[True][2]) + 0.5e-3, errors  # what the model removes
+        errors[case] = estimate.position - np.array([0.0, 0.0, height])
+    assert np.abs(errors["modelled"]).max() < 0.5e-3, errors
+    assert errors["unmodelled"][2] > 2 * abs(errors["modelled"][2]) + 0.5e-3, errors  # what the model removes
 
 
 def test_a_foot_is_measured_once_it_has_carried_its_load_for_the_settle_time(robot) -> None:

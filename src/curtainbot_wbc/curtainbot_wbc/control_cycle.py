@@ -1,8 +1,8 @@
 """One cycle of the wbc node from its latest input messages, without ROS: missing inputs,
-stale or future stamps and frames other than odom hold, the messages become the core's
-state and targets, the posture reference is the posture of the first usable cycle, then
-the controller steps. The node runs it on its timer; curtainbot_bags' regression re-runs it
-over a bag's recorded inputs."""
+stale or future stamps, frames other than odom and a base_state whose covariance disowns it
+hold, the messages become the core's state and targets, the posture reference is the
+posture of the first usable cycle, then the controller steps. The node runs it on its
+timer; curtainbot_bags' regression re-runs it over a bag's recorded inputs."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from curtainbot_wbc import conversions
 from curtainbot_wbc.controller import WbcCommand, WholeBodyController
 from curtainbot_wbc.exceptions import InvalidInputError
-from curtainbot_wbc.plausibility import Rejection, frame_violation, stamp_violation
+from curtainbot_wbc.plausibility import Rejection, estimate_violation, frame_violation, stamp_violation
 
 INPUTS = ("trunk_target", "end_effector_target", "swing_foot_targets", "joint_states", "base_state")
 FRAMED_INPUTS = ("trunk_target", "end_effector_target", "swing_foot_targets", "base_state")  # header.frame_id odom
@@ -38,6 +38,8 @@ class ControlCycle:
             rejection = stamp_violation(topic, age, stale_timeout, limits.max_future_stamp)
             if rejection is None and topic in FRAMED_INPUTS:
                 rejection = frame_violation(topic, msg.header.frame_id, limits.frame_id)
+            if rejection is None and topic == "base_state":
+                rejection = estimate_violation(limits, msg.pose.covariance)
             if rejection is not None:
                 return rejection
         return ""

@@ -38,6 +38,7 @@ class PlausibilityLimits:
     foot_velocity: float = 1.5  # [m/s] every foot's target
     foot_acceleration: float = 3.0  # [m/s^2]
     max_future_stamp: float = 0.05  # [s] how far an input's stamp may be ahead of the WBC's clock
+    base_position_sigma: float = 0.05  # [m] base_state's position standard deviation, from its covariance
     frame_id: str = "odom"  # the targets' and base_state's header.frame_id
 
     def __post_init__(self) -> None:
@@ -135,6 +136,16 @@ def motion_violation(targets: np.ndarray, bounds: np.ndarray) -> Rejection | Non
         return None
     limit, input_name, _, _ = MOTION_LIMITS[index]
     return exceeds(input_name, limit, norm, float(bounds[index]))
+
+
+def estimate_violation(limits: PlausibilityLimits, pose_covariance) -> Rejection | None:
+    """A base_state whose position covariance (nav_msgs row-major 6x6) says it is not to be
+    trusted: the estimator marks an invalid estimate so (1e6 on the diagonal)."""
+    variances = np.array([pose_covariance[0], pose_covariance[7], pose_covariance[14]], dtype=float)
+    sigma = math.sqrt(variances.max()) if np.all(variances >= 0.0) else math.nan  # NaN or negative: no covariance
+    if sigma <= limits.base_position_sigma:
+        return None
+    return Rejection("base_state", "base_position_sigma", sigma, f"<= {limits.base_position_sigma:g} m")
 
 
 def height_violation(limits: PlausibilityLimits, height: float) -> Rejection | None:

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from curtainbot_wbc.config import default_wbc_config_path, parse_wbc_config
 from curtainbot_wbc.controller import CommandMode
 from curtainbot_wbc.exceptions import WbcConfigError
-from curtainbot_wbc.plausibility import MOTION_LIMITS, PlausibilityLimits, stamp_violation
+from curtainbot_wbc.plausibility import MOTION_LIMITS, PlausibilityLimits, estimate_violation, stamp_violation
 
 LIMITS = PlausibilityLimits()
 TRIPOD_SWING = (1, 3, 5)  # leg2, leg4, leg6 swing (as in conftest)
@@ -212,3 +212,23 @@ def test_bad_plausibility_config_is_rejected(change, message) -> None:
 def test_stamp_age_both_ways(age: float, limit: str | None) -> None:
     rejection = stamp_violation("trunk_target", age, 0.1, 0.05)
     assert (rejection and rejection.limit) == limit
+
+
+@pytest.mark.parametrize(
+    ("variances", "rejected"),
+    [
+        ((0.0, 0.0, 0.0), False),  # a simulation's truth, or an estimator that gives none
+        ((0.049**2, 1e-6, 1e-6), False),
+        ((1e-6, 1e-6, 0.051**2), True),  # the largest of the three counts
+        ((1e6 + 1e-4, 1e6 + 1e-4, 1e6 + 1e-4), True),  # the estimator's mark of an invalid estimate
+        ((float("nan"), 0.0, 0.0), True),
+        ((-1.0, 0.0, 0.0), True),  # a negative variance is no covariance
+    ],
+)
+def test_a_base_state_its_covariance_disowns_is_rejected(variances, rejected: bool) -> None:
+    covariance = np.zeros(36)
+    covariance[[0, 7, 14]] = variances
+    rejection = estimate_violation(LIMITS, covariance)
+    assert (rejection is not None) == rejected
+    if rejected:
+        assert (rejection.input, rejection.limit) == ("base_state", "base_position_sigma")
