@@ -15,6 +15,8 @@ noise:                        # continuous-time densities, and the start's stand
   initial_gyro_bias: 5.0e-4   # [rad/s] turn-on bias after the start-up's averaging
   initial_accel_bias: 0.02    # [m/s^2] 2 mg
   slip_gate: 0.999            # [-] chi-square probability of a stance foot's innovation (3 dof); beyond: a slip, re-anchored
+  fix_noise: 0.002            # [m] a total station's fix per axis (1-3 mm at site distances)
+  fix_gate: 0.999             # [-] chi-square probability of a fix's innovation (3 dof); beyond: an outlier (a reflection, a jump), not used
 contact:                      # vertical support force from the joint efforts, F = -J^-T tau
   stance_on: 800.0            # [N] contact while scheduled stance; a standing leg carries 1.3-2.4 kN
   swing_on: 1500.0            # [N] while scheduled swing (an early touchdown); a swing leg's own weight reads ~300 N
@@ -28,6 +30,11 @@ estimator:
   joint_timeout: 0.05         # [s] no joint state this long: invalid
   max_position_sigma: 0.05    # [m] beyond: invalid
   max_tilt_sigma: 0.02        # [rad] beyond: invalid
+  # The total station (total_station/prism, geometry_msgs/PointStamped in map): where its prism sits on the
+  # machine, and odom's pose in map - the site's setup measures it at the start (the simulation: map = odom).
+  prism: [0.0, 0.0, 0.7]      # [m] the prism in base_link (config/sim.yaml's total_station.prism)
+  map_from_odom: [0.0, 0.0, 0.0, 0.0]  # x, y, z [m], yaw [rad] of odom in map
+  max_fix_age: 0.5            # [s] a fix measured longer ago than this (at its use) is not used
   # The ground gives under a foot (pad, soil; the simulation's contact): its centre sinks F_z / k. Fitted in
   # the simulation from /sim/foot_positions against the support force (wall_walking, 3500 stance samples):
   # sinking = F_z / 6.45e5 + 0.5 mm above 1.5 kN, softer below. On the machine: stand on six legs, then

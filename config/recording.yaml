@@ -29,6 +29,7 @@ bag_recorder:
       - /driver_status
       - /imu/data
       - /estimation/base_state
+      - /total_station/prism
     types:
       - rosgraph_msgs/msg/Clock
       - nav_msgs/msg/Odometry
@@ -46,3 +47,4 @@ bag_recorder:
       - curtainbot_msgs/msg/DriverStatus  # the driver's state, faults and gripper (fault scenarios)
       - sensor_msgs/msg/Imu             # the chassis IMU (simulated: MuJoCo's sensors with MEMS errors)
       - nav_msgs/msg/Odometry           # the base estimator's (shadow mode in simulation)
+      - geometry_msgs/msg/PointStamped  # the total station's prism fix in map

@@ -72,3 +72,19 @@ imu:
   accel_turn_on_bias: 9.81e-3      # [m/s^2] 1 mg 1-sigma per axis, drawn once per run
   accel_resolution: 1.197e-3       # [m/s^2] LSB of a 16-bit word over +-4 g (our choice; 0: no quantisation)
   bias_time: 100.0                 # [s] the bias random walk's 1-sigma excursion over this time is the bias instability (rate random walk density = instability / sqrt(bias_time)); our choice, about the Allan floor's averaging time
+# A robotic total station on the site's control points tracking a prism on the chassis
+# (curtainbot_sim.total_station): `total_station/prism` (geometry_msgs/PointStamped in map, the
+# building's frame = the simulation's world), stamped when measured, delivered after the
+# latency. The class: 1-3 mm at site distances, 5-20 Hz tracking, 50-150 ms to the PC.
+total_station:
+  enabled: true
+  rate: 10.0                   # [Hz]
+  prism: [0.0, 0.0, 0.7]       # [m] the prism in base_link: on a mast above the chassis (our choice)
+  noise: 0.002                 # [m] 1 sigma per axis
+  latency_min: 0.05            # [s] measurement to delivery, uniform per measurement
+  latency_max: 0.15            # [s]
+  blocked_rate: 0.02           # [1/s] line-of-sight losses (a worker, a column)
+  blocked_duration: 1.5        # [s] each
+  outlier_probability: 0.01    # [-] a reflection measured instead of the prism
+  outlier_size: 0.05           # [m] how far off it is
+  seed: 13                     # [-] numpy Generator seed

@@ -23,10 +23,10 @@ from curtainbot_bringup.estimation_metrics import ESTIMATE, TRUTH, estimation_su
 from curtainbot_estimation.base_estimator import BaseEstimator, EstimatorConfig
 from curtainbot_estimation.estimation_config import EstimationConfigError, load_estimation_config
 from curtainbot_estimation.estimator_node import default_estimation_config_path, fill_odometry
-from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample
+from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample, prism_fix
 from curtainbot_model.config import RobotConfig, default_config_path, load_robot_config
 
-IMU, JOINTS, SCHEDULE = "/imu/data", "/joint_states", "/swing_foot_targets"
+IMU, JOINTS, SCHEDULE, FIX = "/imu/data", "/joint_states", "/swing_foot_targets", "/total_station/prism"
 
 
 def start_pose(truth: TopicData) -> tuple[float, float, float]:
@@ -41,9 +41,9 @@ def replay(bag: Bag, config: EstimatorConfig, robot: RobotConfig, start: tuple[f
     estimator = BaseEstimator(config, robot, start_xy_yaw=start)
     joints = JointOrder(robot.joint_names)
     events = []
-    for topic in (IMU, JOINTS, SCHEDULE):
+    for topic in (IMU, JOINTS, SCHEDULE, FIX):
         data = bag.get(topic)
-        if data is None and topic != SCHEDULE:
+        if data is None and topic in (IMU, JOINTS):
             raise BagsError(f"{bag.path}: no {topic} to replay")
         if data is not None:
             events += [(int(t), topic, m) for t, m in zip(data.log_time_ns, data.messages, strict=True)]
@@ -62,6 +62,8 @@ def replay(bag: Bag, config: EstimatorConfig, robot: RobotConfig, start: tuple[f
                     times.append(log_time)
             elif topic == JOINTS:
                 estimator.on_joints(*joints.arrays(msg))
+            elif topic == FIX:
+                estimator.on_fix(*prism_fix(msg))
             else:
                 estimator.on_schedule(contact_schedule(msg))
         except ValueError:
@@ -73,10 +75,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="estimation_replay", description=__doc__.split("\n\n")[0])
     parser.add_argument("bag", help="a run's bag (directory or .mcap)")
     parser.add_argument("--estimation-config", help="default: config/estimation.yaml")
+    parser.add_argument("--no-fix", action="store_true", help="leave the total station's fixes out")
     args = parser.parse_args(argv)
     try:
         config = load_estimation_config(args.estimation_config or default_estimation_config_path())
-        bag = read_bag(args.bag, topics=(IMU, JOINTS, SCHEDULE, TRUTH))
+        topics = (IMU, JOINTS, SCHEDULE, TRUTH) if args.no_fix else (IMU, JOINTS, SCHEDULE, FIX, TRUTH)
+        bag = read_bag(args.bag, topics=topics)
         truth = bag.get(TRUTH)
         if truth is None:
             raise BagsError(f"{args.bag}: no {TRUTH} to judge the estimate against")

@@ -46,6 +46,8 @@ class EkfNoise:
     initial_gyro_bias: float = 5.0e-4  # [rad/s] turn-on bias (about 100 deg/h)
     initial_accel_bias: float = 0.02  # [m/s^2] (2 mg)
     slip_gate: float = 0.999  # chi-square probability of a stance innovation (3 dof)
+    fix_noise: float = 0.002  # [m] an absolute position fix's noise per axis (a total station's)
+    fix_gate: float = 0.999  # chi-square probability of a fix's innovation (3 dof); beyond: an outlier
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,7 @@ class BaseEkf:
         self.angular_velocity = np.zeros(3)  # [rad/s] base axes, bias-corrected (the last IMU sample)
         self.imu_period = 0.002  # [s] of the last IMU sample (its white noise's variance is density^2 / period)
         self.gate = chi2.ppf(noise.slip_gate, 3)
+        self.fix_gate = chi2.ppf(noise.fix_gate, 3)
 
     # Set-up -------------------------------------------------------------------------------
     def initialize(self, rotation: np.ndarray, position: np.ndarray, velocity: np.ndarray | None = None) -> None:
@@ -193,6 +196,36 @@ class BaseEkf:
         noise = np.zeros((3 * len(feet), 3 * len(feet)))
         for k, i in enumerate(feet):
             noise[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = measured[i]
+        self._correct(h, innovation, noise)
+
+    # Absolute fix --------------------------------------------------------------------------
+    def fix_jacobian(self, lever: np.ndarray, age: float) -> tuple[np.ndarray, np.ndarray]:
+        """The point at `lever` (base_link) as it was `age` [s] ago, carried back along the
+        state's velocities (a total station's latency: 50-150 ms, 5-15 mm at a walk), and its
+        Jacobian in the error state."""
+        lever_then = pin.exp3(-self.angular_velocity * age) @ np.asarray(lever, dtype=float)
+        predicted = self.position - self.velocity * age + self.rotation @ lever_then
+        jacobian = np.zeros((3, self.dim))
+        jacobian[:, THETA] = -self.rotation @ pin.skew(lever_then)
+        jacobian[:, POS] = np.eye(3)
+        jacobian[:, VEL] = -age * np.eye(3)
+        return predicted, jacobian
+
+    def update_fix(self, point: np.ndarray, lever: np.ndarray, age: float) -> tuple[float, bool]:
+        """A point on the base at `lever` measured in odom `age` [s] ago: (its NIS, used). An
+        innovation beyond the chi-square gate (a reflection, a jump after the sight was
+        blocked) is not used."""
+        predicted, h = self.fix_jacobian(lever, age)
+        innovation = np.asarray(point, dtype=float) - predicted
+        noise = self.noise.fix_noise**2 * np.eye(3)
+        s = h @ self.covariance @ h.T + noise
+        nis = float(innovation @ cho_solve(cho_factor(s), innovation))
+        if nis > self.fix_gate:
+            return nis, False
+        self._correct(h, innovation, noise)
+        return nis, True
+
+    def _correct(self, h: np.ndarray, innovation: np.ndarray, noise: np.ndarray) -> None:
         p = self.covariance
         ph = p @ h.T
         s = h @ ph + noise

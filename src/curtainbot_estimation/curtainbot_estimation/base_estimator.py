@@ -49,11 +49,15 @@ class EstimatorConfig:
     max_position_sigma: float = 0.05  # [m] beyond: invalid
     max_tilt_sigma: float = 0.02  # [rad] beyond: invalid
     ground_stiffness: float = math.inf  # [N/m] foot pad and ground: a foot's centre sinks F_z / k
+    prism: tuple[float, float, float] = (0.0, 0.0, 0.7)  # [m] the total station's prism in base_link
+    map_from_odom: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # x, y, z [m], yaw [rad] of odom in map
+    max_fix_age: float = 0.5  # [s] a fix older than this (at the latest IMU sample) is not used
     measure_load: float = 0.0  # [N] a foot in contact is measured only while it carries this much
     settle_time: float = 0.0  # [s] and once it has carried it this long (a touchdown's transient over)
 
     def validate(self) -> EstimatorConfig:
-        for name in ("joint_sigma", "init_duration", "max_imu_gap", "imu_timeout", "joint_timeout", "ground_stiffness"):
+        positive = ("joint_sigma", "init_duration", "max_imu_gap", "imu_timeout", "joint_timeout", "ground_stiffness")
+        for name in (*positive, "max_fix_age"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"estimation.{name} must be > 0, got {getattr(self, name)}")
         for name in ("measure_load", "settle_time"):
@@ -100,7 +104,20 @@ class BaseEstimator:
         self.last_update: FootUpdate | None = None
         self.loaded_since = np.full(len(self.legs.legs), np.inf)  # [s] each foot carrying measure_load since
         self.gap_problem = ""
-        self.counts = {"imu": 0, "joints": 0, "imu_gaps": 0, "rejected_feet": 0, "out_of_order": 0}
+        self.counts = {
+            "imu": 0,
+            "joints": 0,
+            "imu_gaps": 0,
+            "rejected_feet": 0,
+            "out_of_order": 0,
+            "fixes": 0,
+            "rejected_fixes": 0,
+            "stale_fixes": 0,
+        }
+        x, y, z, yaw = config.map_from_odom
+        self.odom_in_map = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, z]))
+        self.prism = np.array(config.prism, dtype=float)
+        self.last_fix_nis = math.nan
 
     # Inputs --------------------------------------------------------------------------------
     def on_imu(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> None:
@@ -151,6 +168,20 @@ class BaseEstimator:
         self.last_update = ekf.update_feet(self.last_feet, covariances, settled)
         self.counts["rejected_feet"] += int(self.last_update.rejected.sum())
         return self.last_update
+
+    def on_fix(self, stamp: float, point_in_map: np.ndarray) -> bool:
+        """The prism on the chassis measured in map by a total station at `stamp` [s] (delivered
+        later); whether it was used. Not before start-up, nor when older than max_fix_age."""
+        if not self.initialized:
+            return False
+        age = self.last_imu - stamp
+        if age > self.config.max_fix_age:
+            self.counts["stale_fixes"] += 1
+            return False
+        point = self.odom_in_map.actInv(np.asarray(point_in_map, dtype=float))
+        self.last_fix_nis, used = self.ekf.update_fix(point, self.prism, max(age, 0.0))
+        self.counts["fixes" if used else "rejected_fixes"] += 1
+        return used
 
     # Start-up ------------------------------------------------------------------------------
     def _collect(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> None:

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -29,7 +30,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from curtainbot_estimation.base_estimator import BaseEstimate, BaseEstimator
 from curtainbot_estimation.estimation_config import load_estimation_config
-from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample
+from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample, prism_fix
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import SwingFootTargets
 from curtainbot_ros_tools.source_monitor import SourceMonitor
@@ -77,6 +78,7 @@ class EstimatorNode(Node):
         self.create_subscription(Imu, "imu/data", self.imu_callback, qos)
         self.create_subscription(JointState, "joint_states", self.joint_states_callback, qos)
         self.create_subscription(SwingFootTargets, "swing_foot_targets", self.schedule_callback, qos)
+        self.create_subscription(PointStamped, "total_station/prism", self.fix_callback, qos)
         self.create_timer(1.0 / value("diagnostics_rate"), self.publish_diagnostics)
         self.odometry = Odometry()
         self.odometry.header.frame_id, self.odometry.child_frame_id = "odom", "base_link"
@@ -105,6 +107,12 @@ class EstimatorNode(Node):
     def schedule_callback(self, msg: SwingFootTargets) -> None:
         self.estimator.on_schedule(contact_schedule(msg))
 
+    def fix_callback(self, msg: PointStamped) -> None:
+        try:
+            self.estimator.on_fix(*prism_fix(msg))
+        except ValueError as error:
+            self._reject(str(error))
+
     # Helpers -------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
         self.rejected_messages += 1
@@ -129,6 +137,7 @@ class EstimatorNode(Node):
             "last_rejection": self.last_reason,
             "in_contact": "".join("1" if c else "0" for c in estimator.ekf.in_contact),
             "foot_nis": " ".join(f"{x:.1f}" for x in update.nis) if update is not None else "",
+            "last_fix_nis": f"{estimator.last_fix_nis:.1f}",
         }
         if estimate is not None:
             values["position_sigma_m"] = f"{np.sqrt(np.max(np.diag(estimate.pose_covariance)[:3])):.4f}"

@@ -1,5 +1,6 @@
 """The estimator's inputs from their messages, for the node and for a bag's replay alike: any
-object with the fields of sensor_msgs/Imu, sensor_msgs/JointState or SwingFootTargets (rclpy's
+object with the fields of sensor_msgs/Imu, sensor_msgs/JointState, SwingFootTargets or
+geometry_msgs/PointStamped (rclpy's
 messages, or rosbags' decoded from a bag). A message the estimator cannot use raises
 ValueError with the reason."""
 
@@ -19,6 +20,16 @@ def imu_sample(msg) -> tuple[float, np.ndarray, np.ndarray]:
     if not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
         raise ValueError("imu/data with a non-finite value")
     return stamp_seconds(msg.header.stamp), gyro, accel
+
+
+def prism_fix(msg, frame_id: str = "map") -> tuple[float, np.ndarray]:
+    """(stamp [s], position [m]) of a total station's geometry_msgs/PointStamped, in `frame_id`."""
+    if msg.header.frame_id != frame_id:
+        raise ValueError(f"total_station/prism in frame {msg.header.frame_id!r}, expected {frame_id!r}")
+    point = np.array([msg.point.x, msg.point.y, msg.point.z], dtype=float)
+    if not np.all(np.isfinite(point)):
+        raise ValueError("total_station/prism with a non-finite value")
+    return stamp_seconds(msg.header.stamp), point
 
 
 def contact_schedule(msg) -> np.ndarray:

@@ -241,3 +241,65 @@ def test_feet_changing_contact_keep_the_estimate_and_the_covariance_positive() -
     assert np.linalg.norm(ekf.position) < 3e-3 and heading_error(ekf.rotation, rotation) < 1e-3
     np.testing.assert_allclose(ekf.covariance, ekf.covariance.T, atol=1e-15)
     assert np.linalg.eigvalsh(ekf.covariance[:BASE_DIM, :BASE_DIM]).min() > 0.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), age=st.floats(0.0, 0.3))
+def test_the_fix_jacobian_is_the_delayed_prisms_derivative(seed: int, age: float) -> None:
+    ekf = _random_ekf(seed)
+    ekf.angular_velocity = np.random.default_rng(seed + 2).normal(0.0, 0.2, 3)
+    lever = np.array([0.1, -0.05, 0.7])
+    _, jacobian = ekf.fix_jacobian(lever, age)
+
+    def h(state: BaseEkf) -> np.ndarray:  # the prism as it was: the state carried back at its rates
+        return state.position - state.velocity * age + state.rotation @ pin.exp3(-ekf.angular_velocity * age) @ lever
+
+    eps = 1e-6
+    numeric = np.zeros((3, ekf.dim))
+    for j in range(ekf.dim):
+        dx = np.zeros(ekf.dim)
+        dx[j] = eps
+        numeric[:, j] = (h(_perturbed(ekf, dx)) - h(_perturbed(ekf, -dx))) / (2 * eps)
+    np.testing.assert_allclose(jacobian, numeric, atol=1e-8)
+
+
+PRISM = np.array([0.0, 0.0, 0.7])
+
+
+def _walk_with_fixes(latency: float, compensate: bool, outlier_at: float | None = None):
+    """Walking at 0.1 m/s from a drifted start (2 cm off, as after a long walk): feet at 200 Hz,
+    the prism fixed at 10 Hz and delivered `latency` late (with its age, or as if fresh)."""
+    velocity = np.array([0.1, 0.0, 0.0])
+    rotation = rpy(0.0, 0.0, 0.3)
+    ekf = new_ekf(rotation, position=np.array([0.02, -0.015, 0.0]), velocity=velocity)
+    ekf.covariance[3:6, 3:6] = 0.03**2 * np.eye(3)  # and knowing it, as the walk's foot creep has grown it
+    rng = np.random.default_rng(5)
+    world = FEET @ rotation.T
+    used = []
+    dt = 1.0 / RATE
+    for k in range(round(6.0 * RATE)):
+        t = k * dt
+        if k > 0:
+            ekf.propagate(np.zeros(3), rotation.T @ -GRAVITY, dt)
+        feet = (world - velocity * t) @ rotation + rng.normal(0.0, FOOT_NOISE, (len(FEET), 3))
+        ekf.update_feet(feet, np.tile(FOOT_NOISE**2 * np.eye(3), (len(FEET), 1, 1)), np.ones(len(FEET), dtype=bool))
+        if k % 20 == 0 and t >= latency:
+            measured = velocity * (t - latency) + rotation @ PRISM + rng.normal(0.0, 0.002, 3)
+            if outlier_at is not None and abs(t - outlier_at) < 1e-9:
+                measured = measured + np.array([0.05, 0.0, 0.0])
+            used.append(ekf.update_fix(measured, PRISM, latency if compensate else 0.0)[1])
+    return ekf, velocity * 6.0 - velocity * dt, used
+
+
+def test_late_fixes_carried_back_by_their_age_correct_a_drifted_estimate() -> None:
+    ekf, truth, used = _walk_with_fixes(0.1, compensate=True)
+    assert all(used)
+    assert np.linalg.norm(ekf.position - truth) < 1.5e-3
+    uncompensated, _, _ = _walk_with_fixes(0.1, compensate=False)
+    lag = np.linalg.norm(uncompensated.position - truth)
+    assert lag > 5e-3, "taken as fresh, each fix pulls the estimate 0.1 s x 0.1 m/s back"
+
+
+def test_an_outlying_fix_is_not_used() -> None:
+    ekf, truth, used = _walk_with_fixes(0.1, compensate=True, outlier_at=4.0)
+    assert used.count(False) == 1 and np.linalg.norm(ekf.position - truth) < 1.5e-3

@@ -183,3 +183,21 @@ def test_a_foot_is_measured_once_it_has_carried_its_load_for_the_settle_time(rob
     assert not estimator.ekf.in_contact[0], "loaded for 0.05 s of the 0.1 s"
     feed(estimator, q, stand_efforts(estimator, q, 2000.0), np.eye(3), 0.1, t0=t)
     assert estimator.ekf.in_contact.all()
+
+
+def test_a_fix_in_map_is_taken_through_odoms_pose_in_map_and_a_stale_one_is_not(robot) -> None:
+    config = EstimatorConfig(map_from_odom=(10.0, 5.0, 0.5, np.pi / 2))
+    estimator = BaseEstimator(config, robot)
+    q = standing_q(robot)
+    assert not estimator.on_fix(0.0, np.zeros(3)), "nothing before start-up"
+    t = feed(estimator, q, stand_efforts(estimator, q, 2000.0), np.eye(3), 1.0)
+    base = estimator.ekf.position.copy()
+    prism_in_odom = base + np.array(config.prism) + np.array([0.001, 0.0, 0.0])  # 1 mm off in odom's x
+    prism_in_map = np.array([10.0, 5.0, 0.5]) + pin.rpy.rpyToMatrix(0.0, 0.0, np.pi / 2) @ prism_in_odom
+    for _ in range(20):
+        assert estimator.on_fix(t - 0.1, prism_in_map)
+    moved = estimator.ekf.position - base  # toward the fix along odom's x (map's y): the transform's direction
+    assert moved[0] > 5e-5 and abs(moved[1]) < 0.1 * moved[0], moved  # a little: just after the start odom is exact
+    assert not estimator.on_fix(t - 1.0, prism_in_map) and estimator.counts["stale_fixes"] == 1
+    far = prism_in_map + np.array([0.0, 0.05, 0.0])
+    assert not estimator.on_fix(t - 0.1, far) and estimator.counts["rejected_fixes"] == 1

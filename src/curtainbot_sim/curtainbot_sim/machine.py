@@ -222,6 +222,10 @@ class SimulatedMachine:
     def base_pose(self) -> Pose:
         return self._pose(self.scene.base_body)
 
+    def base_rotation(self) -> np.ndarray:
+        """odom <- base_link."""
+        return self.data.xmat[self.scene.base_body].reshape(3, 3).copy()
+
     def base_twist(self) -> tuple[np.ndarray, np.ndarray]:
         """Linear and angular velocity of base_link in base_link (nav_msgs/Odometry's child frame)."""
         rotation = self.data.xmat[self.scene.base_body].reshape(3, 3)

@@ -11,6 +11,7 @@ from typing import Any
 import yaml
 
 from curtainbot_sim.exceptions import SimConfigError
+from curtainbot_sim.total_station import TotalStationConfig
 
 FLOOR_KINDS = ("flat", "rough", "stepped")
 INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
@@ -97,6 +98,7 @@ class SimConfig:
     servo: ServoConfig = ServoConfig()
     timing: TimingConfig = TimingConfig()
     imu: ImuConfig = ImuConfig()
+    total_station: TotalStationConfig = dataclasses.field(default_factory=TotalStationConfig)
 
     def with_floor(self, kind: str) -> SimConfig:
         return dataclasses.replace(
@@ -161,7 +163,12 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         servo=_section(ServoConfig, raw.get("servo"), "servo"),
         timing=_section(TimingConfig, raw.get("timing"), "timing"),
         imu=_section(ImuConfig, raw.get("imu"), "imu"),
+        total_station=_section(TotalStationConfig, raw.get("total_station"), "total_station"),
     )
+    try:
+        config.total_station.validate()
+    except ValueError as error:
+        raise SimConfigError(str(error)) from error
     _choice(config.floor.kind, FLOOR_KINDS, "floor.kind")
     _choice(config.physics.integrator, INTEGRATORS, "physics.integrator")
     positive = {

@@ -30,6 +30,10 @@ the industrial MEMS errors of `ImuModel`; orientation unknown (orientation_covar
 quantisation's LSB^2 / 12). Its mounting
 (imu_link in base_link) is config/sim.yaml's `imu.position` / `imu.rpy`; nothing publishes
 it. One message, refilled per sample: this process is the graph's bottleneck.
+
+The total station (`total_station` in config/sim.yaml): `total_station/prism`
+(geometry_msgs/PointStamped, frame map = the world) stamped when measured, published when its
+latency has passed; blocked sight and reflections as `TotalStation` draws them.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+from geometry_msgs.msg import PointStamped, Pose, PoseArray, PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -62,6 +66,7 @@ from curtainbot_sim.lockstep import LockstepGate
 from curtainbot_sim.machine import SimulatedMachine
 from curtainbot_sim.scenarios import carry_arm_positions, config_file, initial_state, load_scenarios
 from curtainbot_sim.sim_config import load_sim_config
+from curtainbot_sim.total_station import TotalStation
 
 
 def _stamp(seconds: float):
@@ -151,6 +156,8 @@ class SimulationNode(Node):
         imu_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.imu_pub = self.create_publisher(Imu, "imu/data", imu_qos)
         self._imu = self._imu_message()
+        self.total_station = TotalStation(self.sim.total_station)
+        self.prism_pub = self.create_publisher(PointStamped, "total_station/prism", 10)
         self.wall_start = time.monotonic()
         self.sim_start = self.machine.time
         # Wall-clock timers: this node is the clock of the graph (use_sim_time would stall it).
@@ -239,11 +246,21 @@ class SimulationNode(Node):
             acceleration.x, acceleration.y, acceleration.z = sample.linear_acceleration.tolist()
             self.imu_pub.publish(msg)
 
+    def _publish_total_station(self) -> None:
+        machine = self.machine
+        self.total_station.sample(machine.time, machine.base_pose().position, machine.base_rotation(), self.period)
+        for fix in self.total_station.take_due(machine.time):
+            msg = PointStamped()
+            msg.header.stamp, msg.header.frame_id = _stamp(fix.stamp), "map"
+            msg.point.x, msg.point.y, msg.point.z = (float(v) for v in fix.position)
+            self.prism_pub.publish(msg)
+
     def _publish(self, force_truth: bool = False) -> None:
         machine = self.machine
         stamp = _stamp(machine.time)
         self.clock_pub.publish(Clock(clock=stamp))
         self._publish_imu()
+        self._publish_total_station()
         odometry = self._odometry
         odometry.header.stamp = stamp
         base = machine.base_pose()
