@@ -31,6 +31,7 @@ from curtainbot_bags.bag_reader import RawMessage, iter_raw, read_index
 from curtainbot_bags.exceptions import BagsError
 from curtainbot_bags.recorder_node import message_class
 from curtainbot_bags.replay import CLOCK_TOPIC, ReplayOptions, ReplayStats, play, schedule
+from curtainbot_ros_tools.shutdown import shutting_down
 
 
 def replay_qos(offered: list) -> QoSProfile:
@@ -131,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
         # SIGINT shut the context down under the executor (rclpy's signal handler races
         # the wait set's creation and the taking of a message): a clean stop.

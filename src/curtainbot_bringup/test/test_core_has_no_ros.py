@@ -10,7 +10,7 @@ import sys
 
 import curtainbot_bringup
 
-ROS_MODULES = {"graph_probe", "operator", "scenario_runner"}  # the modules that talk DDS
+ROS_MODULES = {"graph_probe", "operator", "scenario_runner", "estimation_replay"}  # DDS, or the node's messages
 
 
 def test_importing_the_core_imports_no_rclpy_and_no_launch() -> None:

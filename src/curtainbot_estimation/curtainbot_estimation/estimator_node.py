@@ -33,6 +33,7 @@ from curtainbot_estimation.estimation_config import load_estimation_config
 from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample, prism_fix
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import SwingFootTargets
+from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
@@ -176,7 +177,7 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
     finally:
         if node is not None:

@@ -58,6 +58,7 @@ from curtainbot_hydraulics.ros_conversions import (
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_model.exceptions import ModelError
 from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
+from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
@@ -426,7 +427,7 @@ def main(args=None) -> None:
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
         # SIGINT shut the context down under the executor (rclpy's signal handler races
         # the wait set's creation and the taking of a message): a clean stop.

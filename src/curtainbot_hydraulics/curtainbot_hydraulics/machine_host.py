@@ -19,6 +19,7 @@ from rclpy.node import Node
 from curtainbot_hydraulics.can_bus import CanBusSet, ReceivedFrame
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.exceptions import BusError
+from curtainbot_ros_tools.shutdown import shutting_down
 
 Frame = tuple[int, int, bytes]  # (channel index, CAN ID, data)
 
@@ -79,7 +80,7 @@ def spin_with_driver(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
         # SIGINT shut the context down under the executor (rclpy's signal handler races
         # the wait set's creation and the taking of a message): a clean stop.

@@ -59,6 +59,7 @@ from curtainbot_planner.planner_config import (
 )
 from curtainbot_planner.rotations import angle_between, yaw_of
 from curtainbot_planner.target_sampling import WholeBodyPlan
+from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 
@@ -684,7 +685,7 @@ def main(args: list[str] | None = None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
         # SIGINT shut the context down under the executor (rclpy's signal handler races
         # the wait set's creation and the taking of a message): a clean stop.

@@ -27,6 +27,7 @@ from sensor_msgs.msg import JointState
 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
+from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import ensure_unique_node_name
 from curtainbot_wbc import conversions
@@ -150,7 +151,7 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not shutting_down():
             raise
         # SIGINT shut the context down under the executor (rclpy's signal handler races
         # the wait set's creation and the taking of a message): a clean stop.
