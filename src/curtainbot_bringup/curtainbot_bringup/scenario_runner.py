@@ -2,10 +2,11 @@
 
     run_scenario wall_walking --output runs
 
-starts the `sim` graph (the machine process with the scenario's world, wbc, planner, the
-bag recorder, the driver's CAN log) with run_graph's machinery, enables the driver, sends
+starts the `sim` graph (the machine process with the scenario's world, the base estimator,
+wbc, planner, the bag recorder, the driver's CAN log) with run_graph's machinery, checks that
+no node but the recorder reads the simulation's truth (/sim/*), enables the driver, sends
 the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
-summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the shadow
+summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the
 estimator's errors against the truth}), report/ (the bag
 analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
 metric meets its bound, 1 when one misses, 2 when the run could not be made.
@@ -53,7 +54,7 @@ class ScenarioRun:
     report: dict
 
     fault: Fault | None = None
-    estimation: dict | None = None  # estimation_summary: the shadow estimator against the truth
+    estimation: dict | None = None  # estimation_summary: the estimator against the truth
 
     @property
     def passed(self) -> bool:
@@ -69,7 +70,7 @@ class ScenarioRun:
         if self.estimation is not None:
             e = self.estimation
             rows.append(
-                f"estimator (shadow): position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
+                f"estimator: position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
                 f"{1e3 * e['position_error_max']:.1f} mm, final {1e3 * e['position_error_final']:.1f} mm; heading "
                 f"final {e['heading_error_final_deg']:.2f} deg; tilt max {e['tilt_error_max_deg']:.2f} deg; "
                 f"valid {100 * e['valid_fraction']:.0f} %"
@@ -187,7 +188,7 @@ def run_scenario(
         if fault is None
         else {**dataclasses.asdict(fault), "injected_at": outcome.fault_at, "response": outcome.fault_response},
         "wall_time": time.monotonic() - wall_start,
-        "estimation": estimation,  # shadow mode: not yet judged against bounds
+        "estimation": estimation,
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = analyze_bag(bags[-1], directory / "report", bag=bag)
