@@ -72,3 +72,27 @@ def estimation_summary(bag) -> dict | None:
         "heading_error_final_deg": math.degrees(float(abs(heading[-1]))),
         "tilt_error_max_deg": math.degrees(float(tilt.max())),
     }
+
+
+ESTIMATION_BOUNDS = {  # issue 12's; config/scenarios.yaml may give them per scenario
+    "max_estimate_position_rms": 0.003,  # [m] with the total station's fix
+    "max_unaided_drift_per_metre": 0.01,  # [-] horizontal, without the fix (replayed)
+    "max_unaided_heading_error_deg": 0.5,  # [deg] without the fix (replayed)
+}
+
+
+def estimation_metrics(aided: dict | None, unaided: dict | None, bounds: dict) -> list:
+    """The run's estimation judged: its own estimate (the closed loop's, with the fix) and the
+    bag replayed without the fix (the odometry's drift). A run that stood still has no drift."""
+    from curtainbot_bringup.scenario_metrics import Metric  # the one Metric; it imports nothing of this
+
+    b = {**ESTIMATION_BOUNDS, **bounds}
+    nan = math.nan
+    rms = aided["position_error_rms"] if aided else nan
+    metrics = [Metric("max_estimate_position_rms", rms, "m", b["max_estimate_position_rms"])]
+    drift = unaided["drift_per_metre"] if unaided else nan
+    if drift is not None:
+        metrics.append(Metric("max_unaided_drift_per_metre", drift, "-", b["max_unaided_drift_per_metre"]))
+    heading = unaided["heading_error_max_deg"] if unaided else nan
+    metrics.append(Metric("max_unaided_heading_error_deg", heading, "deg", b["max_unaided_heading_error_deg"]))
+    return metrics

@@ -36,12 +36,15 @@ def start_pose(truth: TopicData) -> tuple[float, float, float]:
     return first.position.x, first.position.y, math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y**2 + o.z**2))
 
 
-def replay(bag: Bag, config: EstimatorConfig, robot: RobotConfig, start: tuple[float, float, float]) -> TopicData:
-    """The estimates, one per IMU sample once started, as the node would have published them."""
+def replay(
+    bag: Bag, config: EstimatorConfig, robot: RobotConfig, start: tuple[float, float, float], *, with_fix: bool = True
+) -> TopicData:
+    """The estimates, one per IMU sample once started, as the node would have published them
+    (without the total station's fixes when not `with_fix`: the odometry alone)."""
     estimator = BaseEstimator(config, robot, start_xy_yaw=start)
     joints = JointOrder(robot.joint_names)
     events = []
-    for topic in (IMU, JOINTS, SCHEDULE, FIX):
+    for topic in (IMU, JOINTS, SCHEDULE, FIX) if with_fix else (IMU, JOINTS, SCHEDULE):
         data = bag.get(topic)
         if data is None and topic in (IMU, JOINTS):
             raise BagsError(f"{bag.path}: no {topic} to replay")
@@ -71,6 +74,16 @@ def replay(bag: Bag, config: EstimatorConfig, robot: RobotConfig, start: tuple[f
     return TopicData(ESTIMATE, "nav_msgs/msg/Odometry", np.asarray(times, dtype=np.int64), estimates, lambda m: m)
 
 
+def unaided_summary(bag: Bag, robot: RobotConfig) -> dict | None:
+    """The run's bag replayed without the fix, judged against its truth (None without sensors)."""
+    truth = bag.get(TRUTH)
+    if truth is None or bag.get(IMU) is None or bag.get(JOINTS) is None:
+        return None
+    config = load_estimation_config(default_estimation_config_path())
+    estimates = replay(bag, config, robot, start_pose(truth), with_fix=False)
+    return estimation_summary({TRUTH: truth, ESTIMATE: estimates})
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="estimation_replay", description=__doc__.split("\n\n")[0])
     parser.add_argument("bag", help="a run's bag (directory or .mcap)")
@@ -79,12 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         config = load_estimation_config(args.estimation_config or default_estimation_config_path())
-        topics = (IMU, JOINTS, SCHEDULE, TRUTH) if args.no_fix else (IMU, JOINTS, SCHEDULE, FIX, TRUTH)
-        bag = read_bag(args.bag, topics=topics)
+        bag = read_bag(args.bag, topics=(IMU, JOINTS, SCHEDULE, FIX, TRUTH))
         truth = bag.get(TRUTH)
         if truth is None:
             raise BagsError(f"{args.bag}: no {TRUTH} to judge the estimate against")
-        estimates = replay(bag, config, load_robot_config(default_config_path()), start_pose(truth))
+        robot = load_robot_config(default_config_path())
+        estimates = replay(bag, config, robot, start_pose(truth), with_fix=not args.no_fix)
     except (BagsError, EstimationConfigError, OSError) as error:
         print(f"estimation_replay: {error}", file=sys.stderr)
         return 2

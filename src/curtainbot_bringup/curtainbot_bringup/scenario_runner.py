@@ -7,7 +7,8 @@ wbc, planner, the bag recorder, the driver's CAN log) with run_graph's machinery
 no node but the recorder reads the simulation's truth (/sim/*), enables the driver, sends
 the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
 summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the
-estimator's errors against the truth}), report/ (the bag
+estimator's errors against the truth, "estimation_unaided": the same of the bag replayed
+without the total station; an experiment's metrics judge both}), report/ (the bag
 analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
 metric meets its bound, 1 when one misses, 2 when the run could not be made.
 """
@@ -27,7 +28,8 @@ from pathlib import Path
 
 from curtainbot_bags.analysis import analyze_bag
 from curtainbot_bags.bag_reader import read_bag
-from curtainbot_bringup.estimation_metrics import START_POSE, estimation_summary
+from curtainbot_bringup.estimation_metrics import START_POSE, estimation_metrics, estimation_summary
+from curtainbot_bringup.estimation_replay import unaided_summary
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.fault_injection import Fault, parse_fault
 from curtainbot_bringup.graph import Graph, build_graph
@@ -174,11 +176,14 @@ def run_scenario(
         raise GraphError(f"no bag was recorded in {directory}")
     bag = read_bag(bags[-1])
     robot = load_robot_config(default_config_path())
+    estimation = estimation_summary(bag)
+    unaided = None
     if fault is None:
         metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
+        unaided = unaided_summary(bag, robot)
+        metrics += estimation_metrics(estimation, unaided, scenario.bounds)
     else:
         metrics = fault_scenario_metrics(bag, scenario, robot, fault, outcome)
-    estimation = estimation_summary(bag)
     summary = {
         "scenario": name,
         "metrics": [m.as_dict() for m in metrics],
@@ -189,6 +194,7 @@ def run_scenario(
         else {**dataclasses.asdict(fault), "injected_at": outcome.fault_at, "response": outcome.fault_response},
         "wall_time": time.monotonic() - wall_start,
         "estimation": estimation,
+        "estimation_unaided": unaided,  # the bag replayed without the total station's fixes
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = analyze_bag(bags[-1], directory / "report", bag=bag)

@@ -72,3 +72,19 @@ def test_standing_still_has_no_drift_per_metre_and_invalid_samples_are_counted()
 
 def test_no_estimate_no_summary() -> None:
     assert estimation_summary({TRUTH: _topic(TRUTH, [])}) is None
+
+
+def test_the_estimation_is_judged_with_and_without_the_fix() -> None:
+    from curtainbot_bringup.estimation_metrics import estimation_metrics
+
+    aided = {"position_error_rms": 0.001}
+    unaided = {"drift_per_metre": 0.012, "heading_error_max_deg": 0.2}
+    metrics = {m.name: m for m in estimation_metrics(aided, unaided, {})}
+    assert metrics["max_estimate_position_rms"].passed and metrics["max_unaided_heading_error_deg"].passed
+    assert not metrics["max_unaided_drift_per_metre"].passed  # 1.2 % of the walk beyond issue 12's 1 %
+    loose = {m.name: m for m in estimation_metrics(aided, unaided, {"max_unaided_drift_per_metre": 0.02})}
+    assert loose["max_unaided_drift_per_metre"].passed
+    standing = {m.name for m in estimation_metrics(aided, {**unaided, "drift_per_metre": None}, {})}
+    assert "max_unaided_drift_per_metre" not in standing  # no walk, no drift per metre
+    missing = {m.name: m for m in estimation_metrics(None, None, {})}
+    assert not missing["max_estimate_position_rms"].passed, "no estimate is a failure, not a pass"

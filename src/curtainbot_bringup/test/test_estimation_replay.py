@@ -15,7 +15,7 @@ from sensor_msgs.msg import Imu, JointState
 from curtainbot_bags.bag_reader import read_bag
 from curtainbot_bags.bag_writer import BagWriter
 from curtainbot_bringup.estimation_metrics import TRUTH, estimation_summary
-from curtainbot_bringup.estimation_replay import ESTIMATE, IMU, JOINTS, main, replay, start_pose
+from curtainbot_bringup.estimation_replay import ESTIMATE, IMU, JOINTS, main, replay, start_pose, unaided_summary
 from curtainbot_estimation.estimation_config import load_estimation_config
 from curtainbot_estimation.estimator_node import default_estimation_config_path
 from curtainbot_estimation.leg_odometry import LegOdometry
@@ -72,6 +72,8 @@ def test_a_replayed_standing_machine_is_where_the_truth_says(tmp_path) -> None:
     summary = estimation_summary({TRUTH: bag[TRUTH], ESTIMATE: estimates})
     assert summary["valid_fraction"] == 1.0
     assert summary["position_error_max"] < 2e-4 and summary["heading_error_max_deg"] < 1e-3
+    unaided = unaided_summary(bag, load_robot_config(default_config_path()))  # no fixes in it: the same
+    assert unaided["position_error_max"] == pytest.approx(summary["position_error_max"], abs=1e-9)
 
 
 def test_an_offset_truth_shows_as_the_error_and_the_command_prints_it(tmp_path, capsys) -> None:
