@@ -1,8 +1,9 @@
 """How well the base estimator did in a simulated run, against the simulation's truth.
 
-The WBC and the planner control on the estimator's `/base_state`; the simulation's truth is
-on `/sim/base_state`, for judging only. Each estimate is compared with the truth sample at or
-just before its stamp (both at 2-5 ms).
+In the sim graph the estimator runs in shadow mode: it publishes `/estimation/base_state`
+while the WBC still controls on the simulation's `/base_state`, so that its errors are
+measured on the closed loop's own motion before the loop is closed through it. Each estimate
+is compared with the truth sample at or just before its stamp (both at 2-5 ms).
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ import math
 
 import numpy as np
 
-ESTIMATE = "/base_state"
-TRUTH = "/sim/base_state"
+ESTIMATE = "/estimation/base_state"
+TRUTH = "/base_state"
 INVALID_VARIANCE = 1.0e6  # the estimator adds this to an invalid estimate's covariance diagonal
 START_POSE = ("start_x", "start_y", "start_yaw")  # the estimator's parameters of a scenario's start
 

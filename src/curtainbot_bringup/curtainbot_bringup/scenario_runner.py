@@ -2,12 +2,13 @@
 
     run_scenario wall_walking --output runs
 
-starts the `sim` graph (the machine process with the scenario's world, the base estimator,
-wbc, planner, the bag recorder, the driver's CAN log) with run_graph's machinery, checks that
-no node but the recorder reads the simulation's truth (/sim/*), enables the driver, sends
+starts the `sim` graph (the machine process with the scenario's world, the base estimator
+in shadow mode, wbc, planner, the bag recorder, the driver's CAN log) with run_graph's
+machinery, checks that no node but the recorder reads the simulation's truth (/sim/*),
+enables the driver, waits until the machine follows, sends
 the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
 summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the
-estimator's errors against the truth, "estimation_unaided": the same of the bag replayed
+shadow estimator's errors against the truth, "estimation_unaided": the same of the bag replayed
 without the total station; an experiment's metrics judge both}), report/ (the bag
 analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
 metric meets its bound, 1 when one misses, 2 when the run could not be made.
@@ -40,7 +41,7 @@ from curtainbot_bringup.scenario_metrics import Metric, fault_scenario_metrics, 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_sim.scenarios import config_file, load_scenarios
 
-SETTLE_TIME = 1.0  # [s] of sim time between enabling and the goal
+SETTLE_TIME = 1.0  # [s] of sim time between the machine following and the goal
 AFTER_TIME = 0.5  # [s] of sim time recorded after the result
 TRUTH_READERS = ("/bag_recorder",)  # the recorder keeps the truth for the report; nothing else reads it
 WALL_TIMEOUT_FACTOR = 30.0  # the run gives up after this many wall seconds per sim second of its limit
@@ -56,7 +57,7 @@ class ScenarioRun:
     report: dict
 
     fault: Fault | None = None
-    estimation: dict | None = None  # estimation_summary: the estimator against the truth
+    estimation: dict | None = None  # estimation_summary: the shadow estimator against the truth
 
     @property
     def passed(self) -> bool:
@@ -72,7 +73,7 @@ class ScenarioRun:
         if self.estimation is not None:
             e = self.estimation
             rows.append(
-                f"estimator: position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
+                f"estimator (shadow): position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
                 f"{1e3 * e['position_error_max']:.1f} mm, final {1e3 * e['position_error_final']:.1f} mm; heading "
                 f"final {e['heading_error_final_deg']:.2f} deg; tilt max {e['tilt_error_max_deg']:.2f} deg; "
                 f"valid {100 * e['valid_fraction']:.0f} %"
@@ -140,9 +141,10 @@ def run_scenario(
         operator = Operator(display)
         try:
             operator.enable(runner.check)
-            start = operator.progress.sim_time
-            operator.wait_sim_time(start + SETTLE_TIME, runner.check, wall_timeout)
             operator.wait_controlling(runner.check)
+            # The machine follows from now; the planner hears it from its own driver_status a
+            # moment later than the operator does (a goal sent at once was refused so).
+            operator.wait_sim_time(operator.progress.sim_time + SETTLE_TIME, runner.check, wall_timeout)
             readers = truth_subscribers(operator.node, TRUTH_READERS)
             if readers:
                 raise GraphError(f"nodes subscribed to the simulation's truth: {readers}")

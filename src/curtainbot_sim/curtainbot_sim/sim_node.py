@@ -137,7 +137,7 @@ class SimulationNode(Node):
         self._holders: tuple[str, ...] | None = None
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self.base_pub = self.create_publisher(Odometry, "sim/base_state", qos)  # the truth: for judging, never control
+        self.base_pub = self.create_publisher(Odometry, "base_state", qos)
         self.ee_pub = self.create_publisher(PoseStamped, "sim/ee_pose", 10)
         self.panel_pub = self.create_publisher(PoseStamped, "sim/panel_pose", 10)
         self.feet_pub = self.create_publisher(PoseArray, "sim/foot_positions", 10)
