@@ -15,6 +15,10 @@ A foot enters the filter at touchdown (its point initialised from the kinematics
 covariance that the base's own uncertainty gives it, as a landmark in EKF-SLAM) and leaves it
 at lift-off. A stance measurement whose innovation fails the chi-square gate (a slipping foot)
 is not used, and the foot is re-anchored where it now is.
+
+An absolute fix (a total station's prism on the base, measured in odom) arrives after its
+latency: it is compared with the prism as it was, the state carried back by the fix's age
+along its velocities; one beyond its chi-square gate is an outlier, not used.
 """
 
 from __future__ import annotations
