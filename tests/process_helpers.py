@@ -4,6 +4,8 @@ something yet. Bounded waits on conditions, never a sleep followed by an asserti
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -32,6 +34,19 @@ def wait_for_text(path: Path, text: str, timeout: float) -> bool:
         if found or time.monotonic() >= deadline:
             return found
         time.sleep(0.05)
+
+
+def stop_process(process: subprocess.Popen, timeout: float, kill_timeout: float = 10.0) -> None:
+    """SIGINT, so that the process stops cleanly (a ROS node leaves the graph, run_graph stops
+    its children); SIGKILL only if it has not stopped within `timeout` [s]."""
+    if process.poll() is not None:
+        return
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=kill_timeout)
 
 
 def wait_until_gone(pids: Iterable[int], timeout: float) -> bool:

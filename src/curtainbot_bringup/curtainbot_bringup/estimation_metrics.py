@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from curtainbot_bringup.scenario_metrics import Metric
+
 ESTIMATE = "/estimation/base_state"
 TRUTH = "/base_state"
 INVALID_VARIANCE = 1.0e6  # the estimator adds this to an invalid estimate's covariance diagonal
@@ -82,11 +84,9 @@ ESTIMATION_BOUNDS = {  # issue 12's; config/scenarios.yaml may give them per sce
 }
 
 
-def estimation_metrics(aided: dict | None, unaided: dict | None, bounds: dict) -> list:
+def estimation_metrics(aided: dict | None, unaided: dict | None, bounds: dict) -> list[Metric]:
     """The run's estimation judged: its own estimate (the closed loop's, with the fix) and the
     bag replayed without the fix (the odometry's drift). A run that stood still has no drift."""
-    from curtainbot_bringup.scenario_metrics import Metric  # the one Metric; it imports nothing of this
-
     b = {**ESTIMATION_BOUNDS, **bounds}
     nan = math.nan
     rms = aided["position_error_rms"] if aided else nan

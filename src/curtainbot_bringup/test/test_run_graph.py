@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_prefix
-from process_helpers import is_gone, wait_for_text, wait_until_gone
+from process_helpers import is_gone, stop_process, wait_for_text, wait_until_gone
 
 from curtainbot_bringup.graph_probe import wait_for_nodes
 
@@ -77,13 +77,7 @@ def started_pids(output: str) -> dict[str, int]:
 def stop(runner: subprocess.Popen) -> None:
     """After a failed test: SIGINT, so that run_graph stops its processes (a SIGKILL would leave
     them running, on this run's domain, for every later test to meet); SIGKILL only if it hangs."""
-    if runner.poll() is None:
-        runner.send_signal(signal.SIGINT)
-        try:
-            runner.wait(timeout=60.0)
-        except subprocess.TimeoutExpired:
-            runner.kill()
-            runner.wait(timeout=10.0)
+    stop_process(runner, timeout=60.0)
 
 
 def start(run_graph, arguments: list[str], output_path) -> tuple[subprocess.Popen, object]:

@@ -118,6 +118,16 @@ def _difference(a: BaseEkf, b: BaseEkf) -> np.ndarray:
     )
 
 
+def _numeric_jacobian(ekf: BaseEkf, h: Callable[[BaseEkf], np.ndarray], eps: float = 1e-6) -> np.ndarray:
+    """d h / d(error state) by central differences of the perturbed nominal state."""
+    columns = []
+    for j in range(ekf.dim):
+        dx = np.zeros(ekf.dim)
+        dx[j] = eps
+        columns.append((h(_perturbed(ekf, dx)) - h(_perturbed(ekf, -dx))) / (2 * eps))
+    return np.stack(columns, axis=1)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), dt=st.floats(1e-3, 2e-2))
 def test_the_transition_is_the_nominal_models_derivative(seed: int, dt: float) -> None:
@@ -147,12 +157,7 @@ def test_the_measurement_jacobian_is_the_kinematics_derivative(seed: int, foot: 
     def h(state: BaseEkf) -> np.ndarray:
         return state.rotation.T @ (state.feet[foot] - state.position)
 
-    eps = 1e-6
-    numeric = np.zeros((3, ekf.dim))
-    for j in range(ekf.dim):
-        dx = np.zeros(ekf.dim)
-        dx[j] = eps
-        numeric[:, j] = (h(_perturbed(ekf, dx)) - h(_perturbed(ekf, -dx))) / (2 * eps)
+    numeric = _numeric_jacobian(ekf, h)
     np.testing.assert_allclose(ekf.measurement_jacobian(foot), numeric, atol=1e-8)
 
 
@@ -254,12 +259,7 @@ def test_the_fix_jacobian_is_the_delayed_prisms_derivative(seed: int, age: float
     def h(state: BaseEkf) -> np.ndarray:  # the prism as it was: the state carried back at its rates
         return state.position - state.velocity * age + state.rotation @ pin.exp3(-ekf.angular_velocity * age) @ lever
 
-    eps = 1e-6
-    numeric = np.zeros((3, ekf.dim))
-    for j in range(ekf.dim):
-        dx = np.zeros(ekf.dim)
-        dx[j] = eps
-        numeric[:, j] = (h(_perturbed(ekf, dx)) - h(_perturbed(ekf, -dx))) / (2 * eps)
+    numeric = _numeric_jacobian(ekf, h)
     np.testing.assert_allclose(jacobian, numeric, atol=1e-8)
 
 

@@ -25,6 +25,7 @@ import yaml
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+from process_helpers import stop_process
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
@@ -185,12 +186,7 @@ def graph(ros_context, request, robot, tmp_path):
         yield config, helper, machine
     finally:
         machine.stop()
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=5.0)
+        stop_process(process, timeout=10.0, kill_timeout=5.0)
         executor.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
         helper.destroy_node()
