@@ -23,6 +23,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Fault.msg"
   "msg/GripperState.msg"
   "msg/DriverStatus.msg"
+  "msg/NodeInstance.msg"
   "action/InstallPanel.action"
   "action/TurnInPlace.action"
   "action/WalkTo.action"

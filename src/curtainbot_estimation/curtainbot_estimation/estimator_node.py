@@ -35,7 +35,7 @@ from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import SwingFootTargets
 from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
-from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
 INVALID_VARIANCE = 1.0e6  # [m^2], [rad^2] on the diagonal of an invalid estimate's covariances
 
@@ -172,7 +172,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = EstimatorNode()
-        ensure_unique_node_name(node)  # before it acts: a second estimator refuses to start
+        claim_unique_node_name(node)  # before it acts: a second estimator refuses to start
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -60,7 +60,7 @@ from curtainbot_model.exceptions import ModelError
 from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
 from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
-from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
@@ -420,7 +420,7 @@ def main(args=None) -> None:
     node = None
     try:
         node = HydraulicsDriverNode()
-        ensure_unique_node_name(node)  # before it acts: a second driver refuses to start
+        claim_unique_node_name(node)  # before it acts: a second driver refuses to start
         if node.get_parameter("autoconfigure").value:
             node.configure_or_raise()
         rclpy.spin(node)

@@ -61,7 +61,7 @@ from curtainbot_planner.rotations import angle_between, yaw_of
 from curtainbot_planner.target_sampling import WholeBodyPlan
 from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
-from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
 CMD_VEL_REPLAN_PERIOD = 0.5  # [s] cmd_vel re-plans at most this often
 PLANNING_POLL_PERIOD = 0.05  # [s] a goal being planned checks for cancel and shutdown this often
@@ -680,7 +680,7 @@ def main(args: list[str] | None = None) -> None:
     executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     try:
-        ensure_unique_node_name(node)  # before it acts: a second planner refuses to start (and accepts no goal)
+        claim_unique_node_name(node)  # before it acts: a second planner refuses to start (and accepts no goal)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

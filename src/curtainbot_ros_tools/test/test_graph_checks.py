@@ -18,7 +18,7 @@ from std_msgs.msg import Empty
 
 from curtainbot_ros_tools.exceptions import DuplicateNodeError
 from curtainbot_ros_tools.source_monitor import SourceMonitor
-from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+from curtainbot_ros_tools.unique_name import NameClaim, ensure_unique_node_name
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
 
@@ -69,6 +69,36 @@ def test_the_same_name_in_another_namespace_and_a_lone_node_start(ros_context) -
             assert left.get_fully_qualified_name() == "/left/planner_ns"
         finally:
             alone.destroy_node()
+
+
+def test_a_node_that_slipped_past_the_check_exits_on_the_older_claim(ros_context, capfd) -> None:
+    """Discovery on a loaded machine can outlast the check before spinning: the younger of
+    two running nodes of one name raises from its executor when the older's claim arrives,
+    the older logs it once and runs on."""
+    with other_process("planner_claim") as older_node:
+        older = NameClaim(older_node)
+        older_executor = SingleThreadedExecutor(context=older_node.context)
+        older_executor.add_node(older_node)
+        younger_node = Node("planner_claim", context=ros_context)
+        younger = NameClaim(younger_node)  # no name check: as if discovery had missed the older
+        executor = SingleThreadedExecutor(context=ros_context)
+        executor.add_node(younger_node)
+        try:
+            deadline = time.monotonic() + DISCOVERY_TIMEOUT
+            with pytest.raises(DuplicateNodeError, match=r"node /planner_claim is already on the graph"):
+                while time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.02)
+                    older_executor.spin_once(timeout_sec=0.02)
+            assert spin_until(older_executor, lambda: older.intruders, DISCOVERY_TIMEOUT)
+            for _ in range(20):  # its claim again (latched) and its own: nothing more to say
+                older_executor.spin_once(timeout_sec=0.02)
+            assert len(older.intruders) == 1 and not younger.intruders
+        finally:
+            executor.shutdown()
+            older_executor.shutdown()
+            younger_node.destroy_node()
+    errors = [line for line in capfd.readouterr().err.splitlines() if "a second node /planner_claim" in line]
+    assert len(errors) == 1 and "[ERROR]" in errors[0] and "it exits, this one runs on" in errors[0]
 
 
 class _SlowGraph:

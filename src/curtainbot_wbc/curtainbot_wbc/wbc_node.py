@@ -29,7 +29,7 @@ from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
-from curtainbot_ros_tools.unique_name import ensure_unique_node_name
+from curtainbot_ros_tools.unique_name import claim_unique_node_name
 from curtainbot_wbc import conversions
 from curtainbot_wbc.config import default_wbc_config_path, load_wbc_config
 from curtainbot_wbc.control_cycle import INPUTS, ControlCycle
@@ -146,7 +146,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = WbcNode()
-        ensure_unique_node_name(node)  # before it acts: a second wbc refuses to start
+        claim_unique_node_name(node)  # before it acts: a second wbc refuses to start
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
