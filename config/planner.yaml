@@ -67,3 +67,15 @@ planner:
       abort_timeout: 2.0         # [s] a goal paused this long (health lost) aborts, the panel held
     release:
       max_carried_fraction: 0.3  # [-] release only when the arm carries at most this fraction of the panel mass
+    # The final docking closed on a total station's prism on the suction frame
+    # (estimation/suction_prism, in odom): the end-effector target shifted by the nominal model's
+    # measured error there (curtainbot_planner.docking_correction).
+    docking_correction:
+      enabled: true
+      prism: [-0.1, 0.0, 0.2]    # [m] the prism in ee_link (config/sim.yaml's suction_prism.prism)
+      window: 3.0                # [s] residuals averaged
+      min_fixes: 10              # [-] fewer in the window: no correction (the shift returns to zero)
+      gate: 0.01                 # [m] residuals this far from the window's median are not averaged (reflections)
+      max_correction: 0.02       # [m] a larger error is refused and reported
+      max_rate: 0.002            # [m/s] the applied shift's rate of change
+      history: 1.0               # [s] model positions kept for the fixes' latency (50-150 ms)

@@ -30,6 +30,8 @@ bag_recorder:
       - /imu/data
       - /estimation/base_state
       - /total_station/prism
+      - /total_station/suction_prism
+      - /estimation/suction_prism
     types:
       - rosgraph_msgs/msg/Clock
       - nav_msgs/msg/Odometry

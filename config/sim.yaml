@@ -88,3 +88,20 @@ total_station:
   outlier_probability: 0.01    # [-] a reflection measured instead of the prism
   outlier_size: 0.05           # [m] how far off it is
   seed: 13                     # [-] numpy Generator seed
+
+# A second robotic total station on a prism on the suction frame (`total_station/suction_prism`,
+# same message and class): the planner closes the final docking on it (planner.yaml's
+# docking_correction), since the arm's nominal kinematics on the estimated base are a few mm off
+# at 3 m of reach (a 0.05 deg tilt error alone is 2-3 mm at the ceiling).
+suction_prism:
+  enabled: true
+  rate: 10.0                   # [Hz]
+  prism: [-0.1, 0.0, 0.2]      # [m] the prism in ee_link: on the suction frame, behind the cup's face (our choice)
+  noise: 0.002                 # [m]
+  latency_min: 0.05            # [s]
+  latency_max: 0.15            # [s]
+  blocked_rate: 0.02           # [1/s]
+  blocked_duration: 1.5        # [s]
+  outlier_probability: 0.01    # [-]
+  outlier_size: 0.05           # [m]
+  seed: 17                     # [-]

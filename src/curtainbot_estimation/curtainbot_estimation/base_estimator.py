@@ -169,6 +169,10 @@ class BaseEstimator:
         self.counts["rejected_feet"] += int(self.last_update.rejected.sum())
         return self.last_update
 
+    def odom_point(self, point_in_map: np.ndarray) -> np.ndarray:
+        """A point measured in map (the total station's frame) in odom."""
+        return self.odom_in_map.actInv(np.asarray(point_in_map, dtype=float))
+
     def on_fix(self, stamp: float, point_in_map: np.ndarray) -> bool:
         """The prism on the chassis measured in map by a total station at `stamp` [s] (delivered
         later); whether it was used. Not before start-up, nor when older than max_fix_age."""

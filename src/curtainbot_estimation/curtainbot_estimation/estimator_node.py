@@ -80,6 +80,8 @@ class EstimatorNode(Node):
         self.create_subscription(JointState, "joint_states", self.joint_states_callback, qos)
         self.create_subscription(SwingFootTargets, "swing_foot_targets", self.schedule_callback, qos)
         self.create_subscription(PointStamped, "total_station/prism", self.fix_callback, qos)
+        self.create_subscription(PointStamped, "total_station/suction_prism", self.suction_prism_callback, qos)
+        self.suction_prism_pub = self.create_publisher(PointStamped, "estimation/suction_prism", qos)
         self.create_timer(1.0 / value("diagnostics_rate"), self.publish_diagnostics)
         self.odometry = Odometry()
         self.odometry.header.frame_id, self.odometry.child_frame_id = "odom", "base_link"
@@ -113,6 +115,19 @@ class EstimatorNode(Node):
             self.estimator.on_fix(*prism_fix(msg))
         except ValueError as error:
             self._reject(str(error))
+
+    def suction_prism_callback(self, msg: PointStamped) -> None:
+        """The suction frame's prism carried from map to odom for the planner's docking (the
+        estimator owns map -> odom), with the measurement's stamp."""
+        try:
+            _, point = prism_fix(msg)
+        except ValueError as error:
+            self._reject(str(error))
+            return
+        out = PointStamped()
+        out.header.stamp, out.header.frame_id = msg.header.stamp, "odom"
+        out.point.x, out.point.y, out.point.z = (float(v) for v in self.estimator.odom_point(point))
+        self.suction_prism_pub.publish(out)
 
     # Helpers -------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:

@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from curtainbot_planner.docking_correction import DockingCorrectionConfig
 from curtainbot_planner.exceptions import PlannerConfigError
 
 GAIT_PATTERNS = ("tripod", "ripple", "wave")
@@ -138,6 +139,7 @@ class PlannerConfig:
     walk: WalkConfig = field(default_factory=WalkConfig)
     health: HealthConfig = field(default_factory=HealthConfig)
     release: ReleaseConfig = field(default_factory=ReleaseConfig)
+    docking_correction: DockingCorrectionConfig = field(default_factory=DockingCorrectionConfig)
 
     def __post_init__(self) -> None:
         validate_planner_config(self)
@@ -189,6 +191,10 @@ def validate_planner_config(config: PlannerConfig) -> None:
         )
     if not config.task.dock_standoff < config.task.approach_standoff:
         raise PlannerConfigError("task.dock_standoff must be smaller than task.approach_standoff")
+    try:
+        config.docking_correction.validate()
+    except ValueError as error:
+        raise PlannerConfigError(str(error)) from error
 
 
 def _merge(cls: type, defaults: Any, raw: Any, where: str) -> Any:

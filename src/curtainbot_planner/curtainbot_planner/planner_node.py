@@ -20,6 +20,7 @@ grants it) and waits for driver_status.gripper to confirm.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import threading
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PointStamped, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -44,6 +45,7 @@ from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
 from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, Fault, SwingFootTargets, TrunkTarget, WbcStatus
 from curtainbot_planner import conversions
+from curtainbot_planner.docking_correction import DockingCorrection
 from curtainbot_planner.exceptions import PlannerError
 from curtainbot_planner.goal_progress import InstallProgress, TurnProgress, WalkProgress
 from curtainbot_planner.goal_supervision import HealthSupervisor, InstallationSupervisor, PhaseMeasurement
@@ -117,6 +119,8 @@ class PlannerNode(Node):
         self._health = HealthSupervisor(self.config.health.abort_timeout)
         self._frozen = False  # a plan held after the machine stopped following (no goal)
         self._last_tick: float | None = None
+        self._docking = DockingCorrection(self.config.docking_correction)
+        self._docking_refused = False
         self._planning: threading.Thread | None = None
         self._last_command_time = -math.inf
         self._last_event = "waiting for base_state"
@@ -130,6 +134,9 @@ class PlannerNode(Node):
         self.create_subscription(Odometry, "base_state", self.base_state_callback, 10, callback_group=inputs)
         self.create_subscription(JointState, "joint_states", self.joint_states_callback, 10, callback_group=inputs)
         self.create_subscription(WbcStatus, "wbc_status", self.wbc_status_callback, 10, callback_group=inputs)
+        self.create_subscription(
+            PointStamped, "estimation/suction_prism", self.suction_prism_callback, 10, callback_group=inputs
+        )
         self.create_subscription(
             DriverStatus,
             "driver_status",
@@ -174,6 +181,8 @@ class PlannerNode(Node):
             return SetParametersResult(successful=False, reason=str(error))
         self.config = config
         self.planner = MotionPlanner(self.robot, config)
+        with self._lock:
+            self._docking = DockingCorrection(config.docking_correction)
         return SetParametersResult(successful=True)
 
     # Time and state --------------------------------------------------------------------
@@ -211,6 +220,20 @@ class PlannerNode(Node):
             if np.all(np.isfinite(effort)):
                 self._effort = Stamped(effort, stamp)
 
+    def suction_prism_callback(self, message: PointStamped) -> None:
+        """The suction frame's prism measured in odom (the total station's fix, carried to odom
+        by the estimator), stamped when measured."""
+        if message.header.frame_id != conversions.WORLD_FRAME:
+            frame = message.header.frame_id
+            self._report(DiagnosticStatus.WARN, f"suction_prism rejected: frame {frame!r} is not odom")
+            return
+        point = np.array([message.point.x, message.point.y, message.point.z])
+        if not np.all(np.isfinite(point)):
+            self._report(DiagnosticStatus.WARN, "suction_prism rejected: non-finite position")
+            return
+        with self._lock:
+            self._docking.on_fix(message.header.stamp.sec + message.header.stamp.nanosec * 1e-9, point)
+
     def wbc_status_callback(self, message: WbcStatus) -> None:
         now = self.now()
         self._wbc = Stamped(float(message.support_margin), now)
@@ -234,11 +257,19 @@ class PlannerNode(Node):
     def _arm_joints(self) -> np.ndarray:
         return self._arm.value if self._fresh(self._arm) else self.planner.model.carry_joint_positions
 
-    def _measured_ee(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def _model_ee(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """ee_link in odom by the nominal model on the estimated base and the measured joints."""
         if not (self._fresh(self._base) and self._fresh(self._arm)):
             return None
         position, rotation = self._base.value
         return self.planner.model.ee_pose_in_world(position, rotation, self._arm.value)
+
+    def _measured_ee(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """ee_link in odom as measured: the model's, corrected by the suction prism's fixes."""
+        model = self._model_ee()
+        if model is None:
+            return None
+        return model[0] + self._docking.error, model[1]
 
     def _report(self, level: bytes, event: str) -> None:
         self._level, self._last_event = level, event
@@ -277,10 +308,29 @@ class PlannerNode(Node):
             sample = self._plan.sample(t)
             if frozen:
                 sample = sample.at_rest()
+            sample = self._docked_on_the_measurement(sample, now, dt)
         stamp = clock_now.to_msg()  # the sample's own time
         self.trunk_publisher.publish(conversions.trunk_target_message(sample, stamp))
         self.ee_publisher.publish(conversions.end_effector_target_message(sample, stamp))
         self.feet_publisher.publish(conversions.swing_foot_targets_message(sample, stamp, self.leg_names))
+
+    def _docked_on_the_measurement(self, sample, now: float, dt: float):
+        """The sample with its end-effector target shifted by the model's error measured at the
+        suction prism (docking_correction); one WARN per episode of a refused correction."""
+        model = self._model_ee()
+        if model is not None:
+            self._docking.record_model(self._base.stamp, model[0], model[1])
+        shift = self._docking.update(now, dt)
+        if self._docking.refused != self._docking_refused:
+            self._docking_refused = self._docking.refused
+            if self._docking.refused:
+                self._report(
+                    DiagnosticStatus.WARN, "docking correction refused: the measured error is beyond its bound"
+                )
+        if not shift.any():
+            return sample
+        end_effector = dataclasses.replace(sample.end_effector, position=sample.end_effector.position - shift)
+        return dataclasses.replace(sample, end_effector=end_effector)
 
     def _supervise_health(self, now: float, dt: float) -> bool:
         """Pause the plan while the machine is not following (True: the targets are frozen).

@@ -234,6 +234,10 @@ class SimulatedMachine:
     def ee_pose(self) -> Pose:
         return self._pose(self.scene.ee_body)
 
+    def ee_rotation(self) -> np.ndarray:
+        """odom <- ee_link."""
+        return self.data.xmat[self.scene.ee_body].reshape(3, 3).copy()
+
     def panel_pose(self) -> Pose | None:
         return self._pose(self.scene.panel_body) if self.scene.has_panel else None
 

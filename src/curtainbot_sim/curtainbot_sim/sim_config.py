@@ -90,6 +90,10 @@ class ImuConfig:
     bias_time: float = 100.0  # [s] the bias random walk's 1-sigma excursion over this time is the instability
 
 
+# A second instrument on a prism on the suction frame (in ee_link), for the final docking.
+SUCTION_PRISM = TotalStationConfig(prism=(-0.1, 0.0, 0.2), seed=17)
+
+
 @dataclass(frozen=True)
 class SimConfig:
     physics: PhysicsConfig = PhysicsConfig()
@@ -99,6 +103,7 @@ class SimConfig:
     timing: TimingConfig = TimingConfig()
     imu: ImuConfig = ImuConfig()
     total_station: TotalStationConfig = dataclasses.field(default_factory=TotalStationConfig)
+    suction_prism: TotalStationConfig = SUCTION_PRISM
 
     def with_floor(self, kind: str) -> SimConfig:
         return dataclasses.replace(
@@ -139,7 +144,8 @@ def _value(default: Any, value: Any, where: str) -> Any:
     return value
 
 
-def _section(cls, raw: dict[str, Any] | None, where: str):
+def _section(cls, raw: dict[str, Any] | None, where: str, base: Any = None):
+    """The section's dataclass: `base` (default: the class's defaults) with the keys given."""
     raw = raw or {}
     if not isinstance(raw, dict):
         raise SimConfigError(f"{where}: expected a mapping of keys, got {raw!r}")
@@ -147,9 +153,9 @@ def _section(cls, raw: dict[str, Any] | None, where: str):
     unknown = set(raw) - set(names)
     if unknown:
         raise SimConfigError(f"{where}: unknown keys {sorted(unknown)}")
-    defaults = cls()
+    defaults = cls() if base is None else base
     values = {key: _value(getattr(defaults, key), value, f"{where}.{key}") for key, value in raw.items()}
-    return cls(**values)
+    return dataclasses.replace(defaults, **values)
 
 
 def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
@@ -164,9 +170,11 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         timing=_section(TimingConfig, raw.get("timing"), "timing"),
         imu=_section(ImuConfig, raw.get("imu"), "imu"),
         total_station=_section(TotalStationConfig, raw.get("total_station"), "total_station"),
+        suction_prism=_section(TotalStationConfig, raw.get("suction_prism"), "suction_prism", SUCTION_PRISM),
     )
     try:
         config.total_station.validate()
+        config.suction_prism.validate("suction_prism")
     except ValueError as error:
         raise SimConfigError(str(error)) from error
     _choice(config.floor.kind, FLOOR_KINDS, "floor.kind")

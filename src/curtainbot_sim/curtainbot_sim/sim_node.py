@@ -33,7 +33,8 @@ it. One message, refilled per sample: this process is the graph's bottleneck.
 
 The total station (`total_station` in config/sim.yaml): `total_station/prism`
 (geometry_msgs/PointStamped, frame map = the world) stamped when measured, published when its
-latency has passed; blocked sight and reflections as `TotalStation` draws them.
+latency has passed; blocked sight and reflections as `TotalStation` draws them. A second
+instrument (`suction_prism`) tracks a prism on the suction frame: `total_station/suction_prism`.
 """
 
 from __future__ import annotations
@@ -158,6 +159,8 @@ class SimulationNode(Node):
         self._imu = self._imu_message()
         self.total_station = TotalStation(self.sim.total_station)
         self.prism_pub = self.create_publisher(PointStamped, "total_station/prism", 10)
+        self.suction_station = TotalStation(self.sim.suction_prism)
+        self.suction_prism_pub = self.create_publisher(PointStamped, "total_station/suction_prism", 10)
         self.wall_start = time.monotonic()
         self.sim_start = self.machine.time
         # Wall-clock timers: this node is the clock of the graph (use_sim_time would stall it).
@@ -249,11 +252,14 @@ class SimulationNode(Node):
     def _publish_total_station(self) -> None:
         machine = self.machine
         self.total_station.sample(machine.time, machine.base_pose().position, machine.base_rotation(), self.period)
-        for fix in self.total_station.take_due(machine.time):
-            msg = PointStamped()
-            msg.header.stamp, msg.header.frame_id = _stamp(fix.stamp), "map"
-            msg.point.x, msg.point.y, msg.point.z = (float(v) for v in fix.position)
-            self.prism_pub.publish(msg)
+        self.suction_station.sample(machine.time, machine.ee_pose().position, machine.ee_rotation(), self.period)
+        stations = ((self.total_station, self.prism_pub), (self.suction_station, self.suction_prism_pub))
+        for station, publisher in stations:
+            for fix in station.take_due(machine.time):
+                msg = PointStamped()
+                msg.header.stamp, msg.header.frame_id = _stamp(fix.stamp), "map"
+                msg.point.x, msg.point.y, msg.point.z = (float(v) for v in fix.position)
+                publisher.publish(msg)
 
     def _publish(self, force_truth: bool = False) -> None:
         machine = self.machine

@@ -30,17 +30,17 @@ class TotalStationConfig:
     outlier_size: float = 0.05  # [m] how far off such a measurement is
     seed: int = 13
 
-    def validate(self) -> TotalStationConfig:
+    def validate(self, where: str = "total_station") -> TotalStationConfig:
         positive = ("rate", "noise", "latency_max", "blocked_duration", "outlier_size")
         for key in positive:
             if not getattr(self, key) > 0.0:
-                raise ValueError(f"total_station.{key} must be positive, got {getattr(self, key)}")
+                raise ValueError(f"{where}.{key} must be positive, got {getattr(self, key)}")
         if not 0.0 <= self.latency_min <= self.latency_max:
-            raise ValueError("total_station: need 0 <= latency_min <= latency_max")
+            raise ValueError(f"{where}: need 0 <= latency_min <= latency_max")
         if not (self.blocked_rate >= 0.0 and 0.0 <= self.outlier_probability < 1.0):
-            raise ValueError("total_station: blocked_rate >= 0 and outlier_probability in [0, 1) expected")
+            raise ValueError(f"{where}: blocked_rate >= 0 and outlier_probability in [0, 1) expected")
         if not all(np.isfinite(self.prism)):
-            raise ValueError(f"total_station.prism must be finite, got {self.prism}")
+            raise ValueError(f"{where}.prism must be finite, got {self.prism}")
         return self
 
 

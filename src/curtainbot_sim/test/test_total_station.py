@@ -60,3 +60,11 @@ def test_disabled_it_measures_nothing_and_bad_config_is_refused() -> None:
         parse_sim_config({"total_station": {"latency_min": 0.2, "latency_max": 0.1}})
     with pytest.raises(SimConfigError, match="total_station: unknown keys"):
         parse_sim_config({"total_station": {"nosie": 0.002}})
+    with pytest.raises(SimConfigError, match=r"suction_prism.rate must be positive"):
+        parse_sim_config({"suction_prism": {"rate": 0.0}})
+
+
+def test_the_suction_prisms_station_keeps_its_own_defaults_for_the_keys_not_given() -> None:
+    config = parse_sim_config({"suction_prism": {"noise": 0.001}}).suction_prism
+    assert config.noise == 0.001
+    assert config.prism == (-0.1, 0.0, 0.2) and config.seed == 17  # not the chassis station's
