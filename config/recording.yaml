@@ -50,3 +50,5 @@ bag_recorder:
       - sensor_msgs/msg/Imu             # the chassis IMU (simulated: MuJoCo's sensors with MEMS errors)
       - nav_msgs/msg/Odometry           # the base estimator's (shadow mode in simulation)
       - geometry_msgs/msg/PointStamped  # the total station's prism fix in map
+      - geometry_msgs/msg/PointStamped  # the suction frame's prism fix in map
+      - geometry_msgs/msg/PointStamped  # the same carried to odom by the estimator (the planner's docking correction)
