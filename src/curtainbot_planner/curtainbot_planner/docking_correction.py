@@ -10,6 +10,11 @@ by minus this error and judges the phases on the model's position plus the error
 The error is the mean of the recent residuals within `gate` of their median (a reflection
 is 5 cm off); the applied shift follows it at most `max_rate`, so a new fix, a blockage or
 the first lock never steps the target. No fix for `window`: the shift returns to zero.
+
+A panel is picked where the suction frame really was: what of the error the shift had not
+yet taken out at the grasp displaced the panel on the cup (2 mm in a closed-loop ceiling
+run, the mount's clips engage within 2 mm). `grasped` keeps that displacement in ee_link and
+the shift carries it to the mark, until `released`.
 ROS-free: stamps [s] on the planner's clock, positions [m] in odom.
 """
 
@@ -50,8 +55,14 @@ class DockingCorrection:
         self._model: deque[tuple[float, np.ndarray]] = deque()  # (stamp, prism in odom), stamp order
         self._residuals: deque[tuple[float, np.ndarray]] = deque()  # (stamp, measured - model)
         self.error = np.zeros(3)  # [m] the model's error now estimated (zero: none)
-        self.applied = np.zeros(3)  # [m] the shift's part already applied (rate-limited)
+        self.applied = np.zeros(3)  # [m] the shift applied (rate-limited)
+        self.on_cup = np.zeros(3)  # [m] in ee_link: the held panel's displacement on the cup from the model's
         self.refused = False  # the error was beyond max_correction at the last update
+
+    @property
+    def fixes(self) -> int:
+        """The residuals in the window at the last update."""
+        return len(self._residuals)
 
     def record_model(self, stamp: float, ee_position: np.ndarray, ee_rotation: np.ndarray) -> None:
         """The model's ee_link pose in odom at `stamp` (from the estimated base and the
@@ -81,8 +92,20 @@ class DockingCorrection:
         self._residuals.append((stamp, np.asarray(measured, dtype=float) - model))
         return True
 
-    def update(self, now: float, dt: float) -> np.ndarray:
-        """The shift to apply now (subtract it from the end-effector target's position)."""
+    def grasped(self, ee_rotation: np.ndarray) -> None:
+        """The cup took the panel with ee_link at `ee_rotation` (odom <- ee_link, the model's)."""
+        self.on_cup = np.asarray(ee_rotation).T @ (self.applied - self.error)
+
+    def released(self) -> None:
+        self.on_cup = np.zeros(3)
+
+    def panel_offset(self, ee_rotation: np.ndarray) -> np.ndarray:
+        """[m] in odom: add it to the measured ee_link position for where the panel puts it."""
+        return np.asarray(ee_rotation) @ self.on_cup
+
+    def update(self, now: float, dt: float, ee_rotation: np.ndarray) -> np.ndarray:
+        """The shift to apply now (subtract it from the end-effector target's position, whose
+        orientation is `ee_rotation`)."""
         c = self.config
         while self._residuals and self._residuals[0][0] < now - c.window:
             self._residuals.popleft()
@@ -96,7 +119,7 @@ class DockingCorrection:
                 self.refused = bool(np.linalg.norm(error) > c.max_correction)
                 if not self.refused:
                     self.error = error
-        step = self.error - self.applied
+        step = self.error + self.panel_offset(ee_rotation) - self.applied
         limit = c.max_rate * max(dt, 0.0)
         size = float(np.linalg.norm(step))
         self.applied = self.applied + (step if size <= limit else step * (limit / size))

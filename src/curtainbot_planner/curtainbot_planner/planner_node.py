@@ -243,7 +243,14 @@ class PlannerNode(Node):
         g = message.gripper
         gripper = GripperReport(bool(g.suction_on), bool(g.holding), bool(g.panel_present), float(g.vacuum))
         faults = tuple((FAULT_KINDS.get(f.kind, f"kind {f.kind}"), str(f.source)) for f in message.faults)
-        self._driver = DriverReport(int(message.state), bool(message.active), faults, gripper, self.now())
+        with self._lock:
+            if self._driver is not None and gripper.holding != self._driver.gripper.holding:
+                model = self._model_ee()
+                if gripper.holding and model is not None:
+                    self._docking.grasped(model[1])
+                else:
+                    self._docking.released()
+            self._driver = DriverReport(int(message.state), bool(message.active), faults, gripper, self.now())
 
     def _machine_problem(self, now: float) -> str:
         return machine_problem(self._driver, self._wbc_report, now, self.config.health.status_timeout)
@@ -265,11 +272,13 @@ class PlannerNode(Node):
         return self.planner.model.ee_pose_in_world(position, rotation, self._arm.value)
 
     def _measured_ee(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """ee_link in odom as measured: the model's, corrected by the suction prism's fixes."""
+        """ee_link in odom as measured: the model's, corrected by the suction prism's fixes and
+        by where the held panel sits on the cup (the ee_link that would put a nominally held
+        panel where this one is)."""
         model = self._model_ee()
         if model is None:
             return None
-        return model[0] + self._docking.error, model[1]
+        return model[0] + self._docking.error + self._docking.panel_offset(model[1]), model[1]
 
     def _report(self, level: bytes, event: str) -> None:
         self._level, self._last_event = level, event
@@ -320,7 +329,7 @@ class PlannerNode(Node):
         model = self._model_ee()
         if model is not None:
             self._docking.record_model(self._base.stamp, model[0], model[1])
-        shift = self._docking.update(now, dt)
+        shift = self._docking.update(now, dt, sample.end_effector.rotation)
         if self._docking.refused != self._docking_refused:
             self._docking_refused = self._docking.refused
             if self._docking.refused:
@@ -396,6 +405,10 @@ class PlannerNode(Node):
                 "paused": self._health.lost_since is not None or self._frozen,
                 "release_gate": "" if self._goal is None else self._goal.last_refusal,
                 "rate_hz": self.config.rate,
+                "docking_error_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.error),
+                "docking_shift_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.applied),
+                "docking_fixes": self._docking.fixes,
+                "panel_on_cup_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.on_cup),
             }
         message = DiagnosticArray()
         message.header.stamp = self.get_clock().now().to_msg()

@@ -53,7 +53,7 @@ def run(
         for _, stamp, measured in [p for p in pending if p[0] <= t]:
             correction.on_fix(stamp, measured)
         pending = [p for p in pending if p[0] > t]
-        shifts.append(correction.update(t, DT))
+        shifts.append(correction.update(t, DT, rotation))
     return correction, shifts
 
 
@@ -93,6 +93,31 @@ def test_without_fixes_the_shift_returns_to_zero_at_its_rate() -> None:
 def test_an_error_beyond_its_bound_is_refused() -> None:
     correction, shifts = run(np.array([0.0, 0.03, 0.0]), 5.0)
     assert correction.refused and not correction.error.any() and not shifts[-1].any()
+
+
+def test_a_panel_grasped_before_the_shift_caught_up_is_carried_to_the_mark() -> None:
+    """The real suction frame sits `error` from the model's: grasped while only part of it was
+    taken out, the panel sits displaced on the cup; from then on the shift puts the panel, not
+    the cup, where the model's would be, and the "measured" ee_link says where the panel is."""
+    error = np.array([0.0, 0.001, -0.002])
+    correction, _ = run(error, 4.0)  # converged
+    rotation = ee_pose(0.0, np.zeros(3))[1]
+    correction.applied = 0.25 * error  # as at a grasp 0.75 s after the first lock at 2 mm/s
+    nominal_panel = np.array([0.5, 0.0, 1.0])  # where the model's ee_link holds it (offset dropped)
+    commanded = nominal_panel - correction.applied
+    real_cup = commanded + error  # the model's ee_link reaches its command; the real one is `error` off
+    correction.grasped(rotation)
+    panel = nominal_panel  # the panel stays where it lay: it sits (panel - real_cup) from the cup
+    assert np.allclose(rotation @ correction.on_cup, panel - real_cup)
+    for _ in range(400):  # the shift settles (no step: it moves at max_rate)
+        shift = correction.update(3.99, DT, rotation)  # the run's residuals still in the window
+    mark = np.array([1.2, 0.0, 3.4])
+    real_cup_at_mark = mark - shift + error  # the model's ee_link commanded to mark - shift
+    assert np.allclose(real_cup_at_mark + rotation @ correction.on_cup, mark, atol=1e-9)  # the panel at its mark
+    measured = (mark - shift) + correction.error + correction.panel_offset(rotation)
+    assert np.allclose(measured, mark, atol=1e-9)  # and the phases see it there
+    correction.released()
+    assert not correction.on_cup.any()
 
 
 def test_a_fix_outside_the_models_history_is_not_used() -> None:
