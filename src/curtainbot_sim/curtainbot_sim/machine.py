@@ -340,7 +340,10 @@ class SimulatedMachine:
             return
         supported = bool(active[eq["rack"]] or active[eq["mount"]] or self._clipped)
         slip = self.slip_vacuum()
-        if gripper.vacuum < slip and (not gripper.suction_on or not supported):
+        # Vented below the hold threshold onto a support, the cup lets go even of a panel that
+        # rests on it (ceiling: slip 0), as the gripper then reports it no longer holds.
+        vented = not gripper.suction_on and supported and gripper.vacuum < gripper.p.hold_threshold
+        if vented or (gripper.vacuum < slip and (not gripper.suction_on or not supported)):
             active[eq["suction"]] = 0
             gripper.panel_present = False
             self._at_mark_for = 0.0

@@ -135,27 +135,54 @@ def test_a_leak_alarms_first_then_the_panel_slips_and_falls(make_machine) -> Non
     assert machine.panel_pose().position[2] < height - 0.001  # onto its rack, 2 mm below (the robot never lifted it)
 
 
+def _hold_panel_at(machine, mount, offset: np.ndarray) -> None:
+    """Move the panel, held, to its mark + offset (suction weld off, moved, re-welded)."""
+    eq, a = machine.scene.equality, machine.scene.panel_qpos
+    machine.data.eq_active[eq["rack"]] = 0
+    machine.data.eq_active[eq["suction"]] = 0
+    machine.data.qpos[a : a + 3] = mount.position + mount.rotation @ machine._panel_offset + offset
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, mount.rotation.reshape(9))
+    machine.data.qpos[a + 3 : a + 7] = quat
+    machine.data.qvel[:] = 0.0
+    mujoco.mj_forward(machine.model, machine.data)
+    weld_here(machine.model, machine.data, eq["suction"])
+    machine.data.eq_active[eq["suction"]] = 1
+
+
+def test_a_panel_resting_on_the_cup_is_released_onto_its_clips(make_machine, scenarios, monkeypatch) -> None:
+    """A ceiling panel lies on the cup: no vacuum is needed to hold it (slip vacuum 0). Vented
+    below the hold threshold (the gripper then reports it no longer holds), the cup lets go
+    onto the clips; before, it stayed welded, the retract pulled it out of its clips and it
+    came down 155 mm with the arm (the ceiling experiment)."""
+    mount = scenarios["wall_standing"].mount
+    machine = make_machine("wall_standing")
+    gripper = machine.controller.gripper
+    gripper.command(True, release_allowed=True)
+    gripper.panel_present, gripper.vacuum = True, gripper.p.supply_vacuum
+    machine.model.opt.gravity[:] = 0.0  # the uncontrolled arm stays where it is put
+    _hold_panel_at(machine, mount, np.array([0.0, 0.0, 0.010]))  # docking (as the test below)
+    _run(machine, 0.4)
+    _hold_panel_at(machine, mount, np.array([0.0, 0.0, 0.0005]))  # at its mark
+    _run(machine, 0.25)
+    assert machine.holders() == ("suction", "mount")
+    monkeypatch.setattr(machine, "slip_vacuum", lambda: 0.0)  # the panel rests on the cup
+    _suction(machine, False)
+    while machine.holders() != ("mount",):
+        machine.advance(0.002)
+        assert machine.time < 3.0, f"still {machine.holders()} at {gripper.vacuum:.0f} Pa"
+    assert 0.0 < gripper.vacuum < gripper.p.hold_threshold and "released onto its mount" in machine.events[-1]
+
+
 def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_drops(make_machine, scenarios) -> None:
     mount = scenarios["wall_standing"].mount
     machine = make_machine("wall_standing")
-    eq = machine.scene.equality
     gripper = machine.controller.gripper
     gripper.command(True, release_allowed=True)
     gripper.panel_present, gripper.vacuum = True, gripper.p.supply_vacuum
 
     def hold_panel_at(offset: np.ndarray) -> None:
-        """Move the panel, held, to its mark + offset (suction weld off, moved, re-welded)."""
-        a = machine.scene.panel_qpos
-        machine.data.eq_active[eq["rack"]] = 0
-        machine.data.eq_active[eq["suction"]] = 0
-        machine.data.qpos[a : a + 3] = mount.position + mount.rotation @ machine._panel_offset + offset
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, mount.rotation.reshape(9))
-        machine.data.qpos[a + 3 : a + 7] = quat
-        machine.data.qvel[:] = 0.0
-        mujoco.mj_forward(machine.model, machine.data)
-        weld_here(machine.model, machine.data, eq["suction"])
-        machine.data.eq_active[eq["suction"]] = 1
+        _hold_panel_at(machine, mount, offset)
 
     # Gravity off while the panel is placed: the uncontrolled arm stays where it is put.
     gravity = machine.model.opt.gravity.copy()
