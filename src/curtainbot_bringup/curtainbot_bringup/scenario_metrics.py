@@ -22,6 +22,7 @@ from curtainbot_planner.rotations import quaternion_from_rotation
 from curtainbot_sim.scenarios import Scenario
 
 GROUND_TRUTH_EE = "/sim/ee_pose"
+GROUND_TRUTH_PANEL = "/sim/panel_pose"
 FEET = "/sim/foot_positions"
 TOUCHDOWN_SETTLE = 0.2  # [s] after touchdown before a stance foot's slip is counted
 FALL_HEIGHT = 0.5  # [m] base_link below this: the robot has fallen
@@ -153,6 +154,12 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
     metrics += [
         Metric("final_docking_error", final, "m", bounds.get("final_docking_error", 0.003)),
         Metric(
+            "max_panel_motion_after_release",
+            _panel_motion_after(bag, target_t[released[0]]) if released.size else math.nan,
+            "m",
+            bounds.get("max_panel_motion_after_release", 0.003),
+        ),
+        Metric(
             "final_docking_orientation_error_deg",
             math.degrees(final_angle),
             "deg",
@@ -172,6 +179,20 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
             speed = math.nan
         metrics.append(Metric("min_walk_speed_during_docking", speed, "m/s", bounds["min_walk_speed_during_docking"]))
     return metrics
+
+
+def _panel_motion_after(bag, released_at: float) -> float:
+    """[m] how far the panel (ground truth) moved from where it was at the release's start
+    until the end of the run: in its clips it stays (a ceiling panel came down 155 mm with the
+    arm while the docking error, judged at the release, read 1 mm)."""
+    if GROUND_TRUTH_PANEL not in bag:
+        return math.nan
+    panel = bag[GROUND_TRUTH_PANEL]
+    after = panel.stamp() >= released_at
+    if not after.any():
+        return math.nan
+    position = _xyz(panel, "pose.position")[after]
+    return float(np.linalg.norm(position - position[0], axis=1).max())
 
 
 def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float, foot_radius: float) -> list[Metric]:

@@ -8,7 +8,7 @@ from types import SimpleNamespace as Ns
 import numpy as np
 import pytest
 
-from curtainbot_bringup.scenario_metrics import Metric, max_stance_slip
+from curtainbot_bringup.scenario_metrics import Metric, _panel_motion_after, max_stance_slip
 
 RADIUS = 0.08
 
@@ -19,6 +19,14 @@ class Topic:
 
     def stamp(self) -> np.ndarray:
         return self.times
+
+    def field(self, path: str) -> np.ndarray:
+        values = []
+        for message in self.messages:
+            for part in path.split("."):
+                message = getattr(message, part)
+            values.append(message)
+        return np.asarray(values, dtype=float)
 
 
 def _bag(foot_path, contact) -> dict:
@@ -55,3 +63,17 @@ def test_metric_bounds() -> None:
     assert Metric("min_stability_margin", 0.1, "m", 0.0).passed and not Metric("min_walk", 0.04, "m/s", 0.05).passed
     assert not Metric("final_docking_error", math.nan, "m", 0.003).passed
     assert Metric("x", math.nan, "m", 1.0).as_dict()["value"] is None
+
+
+def test_a_panel_that_leaves_its_mark_after_the_release_is_measured() -> None:
+    times = np.arange(0.0, 4.0, 0.01)
+
+    def panel(z_of_t) -> dict:
+        poses = [Ns(pose=Ns(position=Ns(x=1.2, y=0.0, z=z_of_t(t)))) for t in times]
+        return {"/sim/panel_pose": Topic(times, poses)}
+
+    stays = panel(lambda t: 3.4 - 0.3 * max(0.0, 1.0 - t))  # lifted onto its mark by 1 s, then still
+    assert _panel_motion_after(stays, 2.0) == pytest.approx(0.0, abs=1e-12)
+    falls = panel(lambda t: 3.4 - 0.155 * min(1.0, max(0.0, t - 3.0)))  # comes down 155 mm at 3 s
+    assert _panel_motion_after(falls, 2.0) == pytest.approx(0.155 * 0.99, abs=1e-9)
+    assert math.isnan(_panel_motion_after({}, 2.0))  # not recorded: the metric fails (NaN)
