@@ -47,7 +47,7 @@ from curtainbot_hydraulics.simulated_controller import ControllerTiming, Frame, 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
 from curtainbot_sim.imu_model import ImuModel
-from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_at, weld_here
+from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_here
 from curtainbot_sim.sim_config import SimConfig
 
 CAPTURE_ANGLE = math.radians(5.0)  # [rad] the cup catches / the clips engage within this of the mark
@@ -329,6 +329,8 @@ class SimulatedMachine:
         eq, active = self.scene.equality, self.data.eq_active
         capture = self.sim.panel.capture_distance
         if not active[eq["suction"]]:
+            if self._clipped:
+                self._set_clips(True)  # the cup let go: the clips alone hold the panel at its mark
             if gripper.suction_on:
                 ee = self.ee_pose()
                 distance, angle = self._panel_error(ee.position, self.data.xmat[self.scene.ee_body].reshape(3, 3))
@@ -347,10 +349,8 @@ class SimulatedMachine:
             active[eq["suction"]] = 0
             gripper.panel_present = False
             self._at_mark_for = 0.0
-            if self._clipped:
-                self._weld_at_mark()
             if supported:
-                self._event(f"panel released onto its {'mount' if active[eq['mount']] else 'rack'}")
+                self._event(f"panel released onto its {'mount' if self._clipped or active[eq['mount']] else 'rack'}")
             elif gripper.suction_on:
                 self._event(
                     f"panel slipped off the cup at {gripper.vacuum / 1e3:.1f} kPa (holds above "
@@ -399,17 +399,6 @@ class SimulatedMachine:
         limit = 2.0 * self.sim.panel.mass * self.robot.gravity
         norm = float(np.linalg.norm(force))
         self.data.xfrc_applied[body, :3] = force if norm <= limit else force * (limit / norm)
-
-    def _weld_at_mark(self) -> None:
-        """The cup let go of a clipped panel: the mount holds it where the clips locate it, at its mark."""
-        self._set_clips(False)
-        mark = self.mount
-        quaternion = np.zeros(4)
-        mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(mark.rotation).reshape(9))
-        at_mark = mark.position + mark.rotation @ self._panel_offset
-        eq = self.scene.equality["mount"]
-        weld_at(self.model, eq, at_mark, quaternion, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
-        self.data.eq_active[eq] = 1
 
     # Stepping ------------------------------------------------------------------------------
     def receive_frames(self, frames: list[Frame]) -> None:

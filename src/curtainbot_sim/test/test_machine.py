@@ -172,6 +172,9 @@ def test_a_panel_resting_on_the_cup_is_released_onto_its_clips(make_machine, sce
         machine.advance(0.002)
         assert machine.time < 3.0, f"still {machine.holders()} at {gripper.vacuum:.0f} Pa"
     assert 0.0 < gripper.vacuum < gripper.p.hold_threshold and "released onto its mount" in machine.events[-1]
+    at_release = machine.panel_pose().position
+    _run(machine, 0.3)
+    assert np.linalg.norm(machine.panel_pose().position - at_release) < 5e-4  # the clips hold it (0.5 mm of spring)
 
 
 def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_drops(make_machine, scenarios) -> None:
@@ -210,8 +213,7 @@ def test_the_mount_engages_at_the_mark_before_the_release_elsewhere_the_panel_dr
         machine.advance(0.002)
         assert machine.time < 2.0
     assert "released onto its mount" in machine.events[-1]
-    # The mount alone holds it, at its mark (the clips locate it), in gravity, nothing else pushing it.
-    assert not machine.data.xfrc_applied[panel].any()
+    # The clips alone hold it, at its mark, in gravity.
     machine.model.opt.gravity[:] = gravity
     _run(machine, 0.3)
     assert machine._panel_error(mount.position, mount.rotation)[0] < 1e-3, "the clips hold the panel at its mark"
