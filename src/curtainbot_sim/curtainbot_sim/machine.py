@@ -303,7 +303,7 @@ class SimulatedMachine:
         if not self.scene.has_panel:
             return ()
         welds = [name for name, eq in self.scene.equality.items() if self.data.eq_active[eq]]
-        return tuple([*welds, "mount"] if self._clipped and "mount" not in welds else welds)
+        return tuple([*welds, "mount"] if self._clipped else welds)
 
     def slip_vacuum(self) -> float:
         """The vacuum [Pa] below which the cup no longer holds the panel's weight where it is.
@@ -340,7 +340,7 @@ class SimulatedMachine:
                     gripper.panel_present = True
                     self._event("panel on the cup")
             return
-        supported = bool(active[eq["rack"]] or active[eq["mount"]] or self._clipped)
+        supported = bool(active[eq["rack"]] or self._clipped)
         slip = self.slip_vacuum()
         # Vented below the hold threshold onto a support, the cup lets go even of a panel that
         # rests on it (ceiling: slip 0), as the gripper then reports it no longer holds.
@@ -350,7 +350,7 @@ class SimulatedMachine:
             gripper.panel_present = False
             self._at_mark_for = 0.0
             if supported:
-                self._event(f"panel released onto its {'mount' if self._clipped or active[eq['mount']] else 'rack'}")
+                self._event(f"panel released onto its {'mount' if self._clipped else 'rack'}")
             elif gripper.suction_on:
                 self._event(
                     f"panel slipped off the cup at {gripper.vacuum / 1e3:.1f} kPa (holds above "

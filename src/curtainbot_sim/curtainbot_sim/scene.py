@@ -5,10 +5,9 @@ The robot is the URDF that `curtainbot_model.urdf_generator` builds from config/
 (so dimensions, inertias and joint ranges are the controller's), compiled by MuJoCo with
 static links kept (leg<i>_foot, ee_link stay bodies) and a free joint on base_link. Added
 here: the floor (flat, rough height field or one step), the panel (a free box with the
-WBC's plate mass), three weld constraints that move the panel between holders - `rack`
-(where it waits to be picked, active at start), `suction` (ee_link, following the
-controller's vacuum gripper) and `mount` (the clips at its mark, engaged while held
-there) - see machine.py - and the mount
+WBC's plate mass), two weld constraints that move the panel between holders - `rack`
+(where it waits to be picked, active at start) and `suction` (ee_link, following the
+controller's vacuum gripper); the mount's clips are a spring in machine.py - and the mount
 surface of the task: a wall, a ceiling or a floor slab `fixture_gap` beyond the panel's
 face at its mark. Collision groups: robot geoms (1) touch the floor; the panel (2)
 touches the floor and the fixtures, never the robot.
@@ -81,7 +80,7 @@ class Scene:
     accelerometer: slice  # the `accelerometer` sensor's 3 values in data.sensordata
     panel_body: int = -1
     panel_qpos: int = -1
-    equality: dict[str, int] = field(default_factory=dict)  # rack, suction, mount
+    equality: dict[str, int] = field(default_factory=dict)  # rack, suction
 
     @property
     def has_panel(self) -> bool:
@@ -186,7 +185,6 @@ def _add_panel(spec: mujoco.MjSpec, robot: RobotConfig, sim: SimConfig, mount: M
     for name, body1, body2, active in (
         ("rack", "panel", "world", True),
         ("suction", "ee_link", "panel", False),
-        ("mount", "panel", "world", False),
     ):
         spec.add_equality(
             name=name,
