@@ -243,7 +243,7 @@ def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, 
         scene.panel_body = body("panel")
         scene.panel_qpos = int(model.jnt_qposadr[joint("panel")])
         scene.equality = {
-            name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name) for name in ("rack", "suction", "mount")
+            name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name) for name in ("rack", "suction")
         }
     return scene
 
