@@ -10,6 +10,7 @@ check), and the whole-body centre of mass with the panel (the stability check).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,14 +36,20 @@ class ArmIkResult:
 
 
 class WholeBodyModel:
-    """Kinematics and centre of mass of the whole robot, for one planning thread."""
+    """Kinematics and centre of mass of the whole robot, shared between threads: the
+    Pinocchio models are read-only and each thread computes in Data of its own (the planner
+    node measures ee_link in its timer while a goal is planned in another thread; one shared
+    Data let the timer's forward kinematics overwrite the IK's mid-iteration and reject
+    reachable goals as outside the arm's workspace)."""
 
     def __init__(self, robot: RobotConfig, arm: ArmConfig) -> None:
         self.robot = robot
         self.arm_config = arm
         self.legs = [LegKinematics(spec) for spec in robot.legs]
-        self._models: dict[float, tuple[pin.Model, pin.Data]] = {}
-        self.model, self.data = self._model(0.0)
+        self._models: dict[float, pin.Model] = {}
+        self._models_lock = threading.Lock()
+        self._local = threading.local()  # this thread's Data per model
+        self.model = self._model(0.0)[0]
         self.arm_joint_names = tuple(n for n in robot.joint_names if not n.startswith("leg"))
         joints = [self.model.joints[self.model.getJointId(n)] for n in self.arm_joint_names]
         self.arm_index_q = np.array([j.idx_q for j in joints])
@@ -53,7 +60,7 @@ class WholeBodyModel:
         self.arm_lower = np.array([robot.joint(n).lower for n in self.arm_joint_names])
         self.arm_upper = np.array([robot.joint(n).upper for n in self.arm_joint_names])
         self.ee_frame = self.model.getFrameId("ee_link")
-        self._q = pin.neutral(self.model)
+        self._neutral = pin.neutral(self.model)  # the base at the origin: q of the arm in base_link
         self._check_arm_structure()
         self._wrist_joint = self.model.getJointId("manip_2")
         self._slew_axis = self.model.jointPlacements[self.model.getJointId("arm_1")].translation.copy()
@@ -91,8 +98,11 @@ class WholeBodyModel:
 
     def _wrist_in_base(self, arm_q: np.ndarray) -> np.ndarray:
         """Origin of the yaw module's joint (manip_2) in base_link [m]."""
-        self.ee_pose_in_base(arm_q)
-        return self.data.oMi[self._wrist_joint].translation.copy()
+        q = self._neutral.copy()
+        q[self.arm_index_q] = arm_q
+        data = self.data
+        pin.forwardKinematics(self.model, data, q)
+        return data.oMi[self._wrist_joint].translation.copy()
 
     def seed_for(self, target_p_in_base: np.ndarray, target_r_in_base: np.ndarray) -> np.ndarray:
         """The seed configuration nearest the target: the slew turned towards the wrist point
@@ -116,20 +126,30 @@ class WholeBodyModel:
         return np.clip(seed, self.arm_lower, self.arm_upper)
 
     def _model(self, payload_mass: float) -> tuple[pin.Model, pin.Data]:
+        """The model with a panel of `payload_mass` [kg] on ee_link and this thread's Data of it."""
         key = round(float(payload_mass), 6)
-        if key not in self._models:
-            model = build_model_with_payload(self.robot, key)
-            self._models[key] = (model, model.createData())
-        return self._models[key]
+        with self._models_lock:
+            if key not in self._models:
+                self._models[key] = build_model_with_payload(self.robot, key)
+            model = self._models[key]
+        datas = self._local.__dict__.setdefault("datas", {})
+        if key not in datas:
+            datas[key] = model.createData()
+        return model, datas[key]
+
+    @property
+    def data(self) -> pin.Data:
+        """This thread's Data of the model without a panel."""
+        return self._model(0.0)[1]
 
     # Arm -------------------------------------------------------------------------------
     def ee_pose_in_base(self, arm_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ee_link position [m] and rotation in base_link."""
-        q = self._q
-        q[:7] = (0, 0, 0, 0, 0, 0, 1)
+        q = self._neutral.copy()
         q[self.arm_index_q] = arm_q
-        pin.framesForwardKinematics(self.model, self.data, q)
-        placement = self.data.oMf[self.ee_frame]
+        data = self.data
+        pin.framesForwardKinematics(self.model, data, q)
+        placement = data.oMf[self.ee_frame]
         return placement.translation.copy(), placement.rotation.copy()
 
     def ee_pose_in_world(
@@ -167,14 +187,13 @@ class WholeBodyModel:
         self, target_p: np.ndarray, target_r: np.ndarray, q_arm: np.ndarray, iterations: int | None
     ) -> ArmIkResult:
         cfg = self.arm_config
-        q = self._q
-        q[:7] = (0, 0, 0, 0, 0, 0, 1)
+        q, data = self._neutral.copy(), self.data
         damping = cfg.ik_damping**2 * np.eye(6)
         position_error = orientation_error = np.inf
         for _ in range(iterations or cfg.ik_iterations):
             q[self.arm_index_q] = q_arm
-            pin.forwardKinematics(self.model, self.data, q)
-            placement = pin.updateFramePlacement(self.model, self.data, self.ee_frame)
+            pin.forwardKinematics(self.model, data, q)
+            placement = pin.updateFramePlacement(self.model, data, self.ee_frame)
             error_p = target_p - placement.translation
             error_r = placement.rotation @ pin.log3(placement.rotation.T @ target_r)
             position_error, orientation_error = float(np.linalg.norm(error_p)), float(np.linalg.norm(error_r))
@@ -183,7 +202,7 @@ class WholeBodyModel:
                 and orientation_error < 0.1 * cfg.ik_orientation_tolerance
             ):
                 break
-            jacobian = pin.computeFrameJacobian(self.model, self.data, q, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+            jacobian = pin.computeFrameJacobian(self.model, data, q, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
             j = jacobian[:, self.arm_index_v]
             error = np.concatenate([error_p, error_r])
             # Levenberg-Marquardt damping grows with the error; steps are capped (MAX_IK_STEP).
@@ -193,7 +212,6 @@ class WholeBodyModel:
                 step *= MAX_IK_STEP / largest
             q_arm = np.clip(q_arm + step, self.arm_lower, self.arm_upper)
         else:
-            q[self.arm_index_q] = q_arm
             p, r = self.ee_pose_in_base(q_arm)
             position_error = float(np.linalg.norm(target_p - p))
             orientation_error = float(np.linalg.norm(pin.log3(r.T @ target_r)))
@@ -264,10 +282,11 @@ class WholeBodyModel:
         a[:3] = trunk_rotation.T @ trunk_acceleration - np.cross(w_local, v_local)
         a[3:6] = trunk_rotation.T @ trunk_angular_acceleration
         v[self.arm_index_v], a[self.arm_index_v] = arm_v, arm_a
-        pin.forwardKinematics(self.model, self.data, q, v, a)
-        placement = pin.updateFramePlacement(self.model, self.data, self.ee_frame)
-        twist = pin.getFrameVelocity(self.model, self.data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
-        accel = pin.getFrameClassicalAcceleration(self.model, self.data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+        data = self.data
+        pin.forwardKinematics(self.model, data, q, v, a)
+        placement = pin.updateFramePlacement(self.model, data, self.ee_frame)
+        twist = pin.getFrameVelocity(self.model, data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+        accel = pin.getFrameClassicalAcceleration(self.model, data, self.ee_frame, pin.LOCAL_WORLD_ALIGNED)
         return (
             placement.translation.copy(),
             placement.rotation.copy(),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +31,37 @@ def test_arm_ik_reaches_poses_the_arm_can_take(planner, fractions, yaw, height) 
     assert np.linalg.norm(got_p - target_p) <= planner.config.arm.ik_position_tolerance
     assert np.linalg.norm(pin.log3(got_r.T @ target_r)) <= planner.config.arm.ik_orientation_tolerance
     assert np.all(result.joint_positions >= model.arm_lower) and np.all(result.joint_positions <= model.arm_upper)
+
+
+@pytest.mark.timeout(60)
+def test_the_arm_ik_is_exact_while_another_thread_measures_the_arm(planner) -> None:
+    """The planner node solves a goal's IK in a planning thread while its timer measures
+    ee_link by forward kinematics on the same model: the solutions must be those of the IK
+    alone (a shared Pinocchio Data rejected a reachable goal as outside the workspace)."""
+    model = planner.model
+    trunk_p, trunk_r = np.array([0.0, 0.0, 0.84]), np.eye(3)
+    targets = [(np.array([2.3, y, 1.6]), np.eye(3)) for y in np.linspace(-0.4, 0.4, 5)]
+    alone = [model.solve_arm_ik(trunk_p, trunk_r, p, r).joint_positions for p, r in targets]
+    stop = threading.Event()
+
+    def measure() -> None:
+        q = model.arm_lower + 0.3 * (model.arm_upper - model.arm_lower)  # far from the IK's iterates
+        while not stop.is_set():
+            model.ee_pose_in_world(trunk_p, trunk_r, q)
+            model.arm_gravity_torques(trunk_r, q, 100.0)
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter can
+    measurer = threading.Thread(target=measure, daemon=True)
+    measurer.start()
+    try:
+        for _ in range(4):
+            shared = [model.solve_arm_ik(trunk_p, trunk_r, p, r).joint_positions for p, r in targets]
+            np.testing.assert_array_equal(np.array(shared), np.array(alone))
+    finally:
+        stop.set()
+        measurer.join(timeout=10.0)
+        sys.setswitchinterval(interval)
 
 
 def test_arm_ik_holds_a_panel_square_to_a_facade_off_the_slew_plane(planner) -> None:
