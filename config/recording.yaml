@@ -32,6 +32,8 @@ bag_recorder:
       - /total_station/prism
       - /total_station/suction_prism
       - /estimation/suction_prism
+      - /estimation/foot_contacts
+      - /sim/foot_contacts
     types:
       - rosgraph_msgs/msg/Clock
       - nav_msgs/msg/Odometry
@@ -52,3 +54,5 @@ bag_recorder:
       - geometry_msgs/msg/PointStamped  # the total station's prism fix in map
       - geometry_msgs/msg/PointStamped  # the suction frame's prism fix in map
       - geometry_msgs/msg/PointStamped  # the same carried to odom by the estimator (the planner's docking correction)
+      - curtainbot_msgs/msg/FootContacts  # the feet the estimator detects standing
+      - curtainbot_msgs/msg/FootContacts  # the feet standing in the simulation (ground truth)

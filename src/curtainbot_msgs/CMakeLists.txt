@@ -24,6 +24,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GripperState.msg"
   "msg/DriverStatus.msg"
   "msg/NodeInstance.msg"
+  "msg/FootContacts.msg"
   "action/InstallPanel.action"
   "action/TurnInPlace.action"
   "action/WalkTo.action"

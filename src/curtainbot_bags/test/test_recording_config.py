@@ -47,7 +47,7 @@ def test_the_installed_file_is_the_workspace_config() -> None:
     assert config.topic_types()["/estimation/base_state"] == "nav_msgs/msg/Odometry"  # the shadow estimator's
     assert config.topic_types()["/total_station/suction_prism"] == "geometry_msgs/msg/PointStamped"
     assert config.topic_types()["/estimation/suction_prism"] == "geometry_msgs/msg/PointStamped"  # the docking's input
-    assert len(config.topics) == 19
+    assert len(config.topics) == 21
     assert config.topic_types()["/total_station/prism"] == "geometry_msgs/msg/PointStamped"  # the fix, for replays
 
 

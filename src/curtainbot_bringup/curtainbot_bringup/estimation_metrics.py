@@ -16,6 +16,10 @@ from curtainbot_bringup.scenario_metrics import Metric
 
 ESTIMATE = "/estimation/base_state"
 TRUTH = "/base_state"
+CONTACTS_ESTIMATE = "/estimation/foot_contacts"  # on each change of contact, and every 0.1 s
+CONTACTS_TRUTH = "/sim/foot_contacts"  # every 10 ms
+DETECTION_WINDOW = 0.5  # [s] an estimated touchdown (lift-off) this long after the true one is its detection
+MIN_PHASE = 0.1  # [s] a true touchdown (lift-off) counts after this long off (on) the ground: not a bounce
 INVALID_VARIANCE = 1.0e6  # the estimator adds this to an invalid estimate's covariance diagonal
 START_POSE = ("start_x", "start_y", "start_yaw")  # the estimator's parameters of a scenario's start
 
@@ -77,16 +81,77 @@ def estimation_summary(bag) -> dict | None:
     }
 
 
+def contact_summary(bag) -> dict | None:
+    """The estimator's contact detection against the simulation's contacts, or None when the
+    run has neither: the fraction of (truth sample, foot) pairs classified right, of the stance
+    and of the swing samples, and each touchdown's and lift-off's detection delay [s] (the
+    first change of the estimate within DETECTION_WINDOW of the true one; none: missed). The
+    estimate holds from one message to the next."""
+    if CONTACTS_ESTIMATE not in bag or CONTACTS_TRUTH not in bag:
+        return None
+    t_estimate = bag[CONTACTS_ESTIMATE].stamp()
+    estimated = np.asarray(bag[CONTACTS_ESTIMATE].field("in_contact"), dtype=bool)
+    t_truth = bag[CONTACTS_TRUTH].stamp()
+    actual = np.asarray(bag[CONTACTS_TRUTH].field("in_contact"), dtype=bool)
+    keep = t_truth >= t_estimate[0]
+    if keep.sum() < 2:
+        return None
+    t_truth, actual = t_truth[keep], actual[keep]
+    classified = estimated[np.searchsorted(t_estimate, t_truth, side="right") - 1]
+    correct = classified == actual
+    summary = {
+        "samples": int(actual.size),
+        "accuracy": float(correct.mean()),
+        "stance_accuracy": float(correct[actual].mean()) if actual.any() else None,
+        "swing_accuracy": float(correct[~actual].mean()) if (~actual).any() else None,
+    }
+    period = float(np.median(np.diff(t_truth)))
+    for name, on in (("touchdown", True), ("liftoff", False)):
+        delays, missed = [], 0
+        for foot in range(actual.shape[1]):
+            true_changes = _changes(t_truth, actual[:, foot], on, MIN_PHASE)
+            estimated_changes = _changes(t_estimate, estimated[:, foot], on, 0.0)
+            for t0 in true_changes:
+                k = int(np.searchsorted(estimated_changes, t0 - period))  # the truth is sampled: up to a period late
+                if k < len(estimated_changes) and estimated_changes[k] <= t0 + DETECTION_WINDOW:
+                    delays.append(estimated_changes[k] - t0)
+                else:
+                    missed += 1
+        summary[f"{name}s"] = len(delays) + missed
+        summary[f"{name}s_missed"] = missed
+        summary[f"{name}_delay_median"] = float(np.median(delays)) if delays else None
+        summary[f"{name}_delay_max"] = float(np.max(delays)) if delays else None
+    return summary
+
+
+def _changes(t: np.ndarray, state: np.ndarray, to: bool, min_before: float) -> np.ndarray:
+    """Times at which `state` became `to` after at least `min_before` [s] the other way."""
+    edges = np.flatnonzero(state[1:] == to) + 1
+    edges = edges[state[edges - 1] != to]
+    if min_before <= 0.0:
+        return t[edges]
+    opposite = np.flatnonzero(state[1:] != to) + 1  # where each opposite phase began
+    opposite = opposite[state[opposite - 1] == to]
+    starts = np.concatenate([[0], opposite])
+    kept = [e for e in edges if t[e] - t[starts[np.searchsorted(starts, e) - 1]] >= min_before]
+    return t[np.array(kept, dtype=int)]
+
+
 ESTIMATION_BOUNDS = {  # issue 12's; config/scenarios.yaml may give them per scenario
     "max_estimate_position_rms": 0.003,  # [m] with the total station's fix
     "max_unaided_drift_per_metre": 0.01,  # [-] horizontal, without the fix (replayed)
     "max_unaided_heading_error_deg": 0.5,  # [deg] without the fix (replayed)
+    "min_contact_accuracy": 0.95,  # [-] (truth sample, foot) pairs classified right
+    "max_touchdown_delay": 0.15,  # [s] median over the run's touchdowns
 }
 
 
-def estimation_metrics(aided: dict | None, unaided: dict | None, bounds: dict) -> list[Metric]:
-    """The run's estimation judged: its own estimate (the closed loop's, with the fix) and the
-    bag replayed without the fix (the odometry's drift). A run that stood still has no drift."""
+def estimation_metrics(
+    aided: dict | None, unaided: dict | None, bounds: dict, contacts: dict | None = None
+) -> list[Metric]:
+    """The run's estimation judged: its own estimate (the closed loop's, with the fix), the
+    bag replayed without the fix (the odometry's drift) and the contact detection. A run that
+    stood still has no drift, one without a touchdown no touchdown delay."""
     b = {**ESTIMATION_BOUNDS, **bounds}
     nan = math.nan
     rms = aided["position_error_rms"] if aided else nan
@@ -96,4 +161,9 @@ def estimation_metrics(aided: dict | None, unaided: dict | None, bounds: dict) -
         metrics.append(Metric("max_unaided_drift_per_metre", drift, "-", b["max_unaided_drift_per_metre"]))
     heading = unaided["heading_error_max_deg"] if unaided else nan
     metrics.append(Metric("max_unaided_heading_error_deg", heading, "deg", b["max_unaided_heading_error_deg"]))
+    accuracy = contacts["accuracy"] if contacts else nan
+    metrics.append(Metric("min_contact_accuracy", accuracy, "-", b["min_contact_accuracy"]))
+    delay = contacts["touchdown_delay_median"] if contacts else nan
+    if delay is not None:
+        metrics.append(Metric("max_touchdown_delay", delay, "s", b["max_touchdown_delay"]))
     return metrics

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from curtainbot_bags.analysis import analyze_bag
 from curtainbot_bags.bag_reader import read_bag
-from curtainbot_bringup.estimation_metrics import START_POSE, estimation_metrics, estimation_summary
+from curtainbot_bringup.estimation_metrics import START_POSE, contact_summary, estimation_metrics, estimation_summary
 from curtainbot_bringup.estimation_replay import unaided_summary
 from curtainbot_bringup.exceptions import GraphError
 from curtainbot_bringup.fault_injection import Fault, parse_fault
@@ -179,11 +179,12 @@ def run_scenario(
     bag = read_bag(bags[-1])
     robot = load_robot_config(default_config_path())
     estimation = estimation_summary(bag)
+    contacts = contact_summary(bag)
     unaided = None
     if fault is None:
         metrics = scenario_metrics(bag, scenario, robot, outcome.success, outcome.goal_sent_at)
         unaided = unaided_summary(bag, robot)
-        metrics += estimation_metrics(estimation, unaided, scenario.bounds)
+        metrics += estimation_metrics(estimation, unaided, scenario.bounds, contacts)
     else:
         metrics = fault_scenario_metrics(bag, scenario, robot, fault, outcome)
     summary = {
@@ -197,6 +198,7 @@ def run_scenario(
         "wall_time": time.monotonic() - wall_start,
         "estimation": estimation,
         "estimation_unaided": unaided,  # the bag replayed without the total station's fixes
+        "contact_detection": contacts,  # the estimator's contacts against the simulation's
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = analyze_bag(bags[-1], directory / "report", bag=bag)

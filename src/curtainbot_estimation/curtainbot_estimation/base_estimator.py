@@ -101,6 +101,7 @@ class BaseEstimator:
         self.last_imu: float | None = None
         self.last_joints: float | None = None
         self.last_feet: np.ndarray | None = None  # (6, 3) base_link, the latest joint state's
+        self.last_support = np.zeros(len(self.legs.legs))  # [N] vertical, up: each foot's load, the latest
         self.last_update: FootUpdate | None = None
         self.loaded_since = np.full(len(self.legs.legs), np.inf)  # [s] each foot carrying measure_load since
         self.gap_problem = ""
@@ -153,6 +154,7 @@ class BaseEstimator:
         forces = self.legs.support_forces(q, np.asarray(effort, dtype=float)) @ rotation.T  # in odom
         sinking = np.maximum(forces[:, 2], 0.0) / self.config.ground_stiffness
         self.last_feet = self.legs.foot_positions(q) + np.outer(sinking, rotation[2])  # unloaded, base_link
+        self.last_support = forces[:, 2].copy()
         in_contact = self.contact.update(forces[:, 2], self.scheduled_stance)
         loaded = in_contact & (forces[:, 2] >= self.config.measure_load)
         self.loaded_since[~loaded] = np.inf

@@ -6,9 +6,10 @@ Subscribes `imu/data` (sensor_msgs/Imu, the IMU's axes; orientation not used), `
 (nav_msgs/Odometry of base_link in odom, pose and twist covariances; parameter
 `base_state_topic`) after every IMU sample once started, and `diagnostics` (`base_estimator:
 state`: OK, or ERROR with the reasons while the estimate is invalid; the counters) at
-`diagnostics_rate`. An invalid estimate is still published, with its covariances inflated to
-1e6 so that no consumer mistakes it for a good one (the WBC holds on it, a Rejection of
-base_state's `base_position_sigma`).
+`diagnostics_rate`, and `estimation/foot_contacts` (curtainbot_msgs/FootContacts: the feet
+detected standing and their loads) at every change of contact. An invalid estimate is still
+published, with its covariances inflated to 1e6 so that no consumer mistakes it for a good
+one (the WBC holds on it, a Rejection of base_state's `base_position_sigma`).
 Message stamps are the time base (the simulation's with use_sim_time).
 """
 
@@ -32,12 +33,13 @@ from curtainbot_estimation.base_estimator import BaseEstimate, BaseEstimator
 from curtainbot_estimation.estimation_config import load_estimation_config
 from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample, prism_fix
 from curtainbot_model.config import default_config_path, load_robot_config
-from curtainbot_msgs.msg import SwingFootTargets
+from curtainbot_msgs.msg import FootContacts, SwingFootTargets
 from curtainbot_ros_tools.shutdown import shutting_down
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
 INVALID_VARIANCE = 1.0e6  # [m^2], [rad^2] on the diagonal of an invalid estimate's covariances
+CONTACTS_PERIOD = 0.1  # [s] estimation/foot_contacts at least this often (and at every change)
 
 
 def default_estimation_config_path() -> Path:
@@ -82,6 +84,10 @@ class EstimatorNode(Node):
         self.create_subscription(PointStamped, "total_station/prism", self.fix_callback, qos)
         self.create_subscription(PointStamped, "total_station/suction_prism", self.suction_prism_callback, qos)
         self.suction_prism_pub = self.create_publisher(PointStamped, "estimation/suction_prism", qos)
+        self.contacts_pub = self.create_publisher(FootContacts, "estimation/foot_contacts", qos)
+        self.contacts = FootContacts()
+        self.contacts.header.frame_id = "odom"
+        self.contacts_sent: tuple[tuple[bool, ...], float] | None = None  # (in_contact, stamp) last published
         self.create_timer(1.0 / value("diagnostics_rate"), self.publish_diagnostics)
         self.odometry = Odometry()
         self.odometry.header.frame_id, self.odometry.child_frame_id = "odom", "base_link"
@@ -103,9 +109,26 @@ class EstimatorNode(Node):
 
     def joint_states_callback(self, msg: JointState) -> None:
         try:
-            self.estimator.on_joints(*self.joint_order.arrays(msg))
+            stamp, *arrays = self.joint_order.arrays(msg)
+            self.estimator.on_joints(stamp, *arrays)
         except ValueError as error:
             self._reject(str(error))
+            return
+        self._publish_contacts(stamp, msg.header.stamp)
+
+    def _publish_contacts(self, stamp: float, header_stamp) -> None:
+        """The contact state when it changes (stamped with the joint state it was detected on)
+        and at least every CONTACTS_PERIOD: the classification is exact from the messages, at a
+        fraction of the joint states' rate."""
+        in_contact = tuple(bool(c) for c in self.estimator.contact.in_contact)
+        sent = self.contacts_sent
+        if sent is not None and sent[0] == in_contact and 0.0 <= stamp - sent[1] < CONTACTS_PERIOD:
+            return
+        self.contacts_sent = in_contact, stamp
+        self.contacts.header.stamp = header_stamp
+        self.contacts.in_contact = list(in_contact)
+        self.contacts.load = [float(f) for f in self.estimator.last_support]
+        self.contacts_pub.publish(self.contacts)
 
     def schedule_callback(self, msg: SwingFootTargets) -> None:
         self.estimator.on_schedule(contact_schedule(msg))

@@ -12,9 +12,10 @@ from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import spin_until
 from sensor_msgs.msg import Imu, JointState
 
-from curtainbot_estimation.estimator_node import INVALID_VARIANCE, EstimatorNode
+from curtainbot_estimation.estimator_node import CONTACTS_PERIOD, INVALID_VARIANCE, EstimatorNode
 from curtainbot_estimation.leg_odometry import LegOdometry
 from curtainbot_model.config import default_config_path, load_robot_config
+from curtainbot_msgs.msg import FootContacts
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
 
@@ -33,6 +34,9 @@ class Probe:
         self.diagnostics: list[DiagnosticArray] = []
         self.node.create_subscription(Odometry, "base_state", self.odometry.append, 10)
         self.node.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics.append, 10)
+        self.contacts: list[FootContacts] = []
+        self.node.create_subscription(FootContacts, "estimation/foot_contacts", self.contacts.append, 10)
+        self.joint_states_sent = 0
         self.imu = self.node.create_publisher(Imu, "imu/data", 10)
         self.joints = self.node.create_publisher(JointState, "joint_states", 10)
         self.q = np.array([0.5 * (j.lower + j.upper) for j in self.robot.joints])
@@ -62,6 +66,7 @@ class Probe:
         joints.position, joints.velocity = self.q[::-1].tolist(), [0.0] * len(self.q)
         joints.effort = self.effort[::-1].tolist()
         self.joints.publish(joints)
+        self.joint_states_sent += 1
 
     def state(self) -> DiagnosticArray | None:
         for array in reversed(self.diagnostics):
@@ -95,6 +100,21 @@ def test_a_standing_machine_gets_a_valid_base_state_at_its_start_pose(probe) -> 
     np.testing.assert_allclose([o.x, o.y, o.z, o.w], [0.0, 0.0, np.sin(0.25), np.cos(0.25)], atol=1e-4)
     covariance = np.array(msg.pose.covariance).reshape(6, 6)
     assert np.all(np.diag(covariance) >= 0.0) and np.all(np.diag(covariance) < 1e-2)
+
+
+def test_the_feet_standing_are_published_at_each_change_of_contact(probe) -> None:
+    assert spin_until(probe.executor, lambda: len(probe.contacts) >= 3, 10.0)
+    last = probe.contacts[-1]
+    assert list(last.in_contact) == [True] * 6
+    np.testing.assert_allclose(last.load, 2000.0, rtol=1e-6)  # the vertical load the efforts were made of
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in probe.contacts]
+    assert np.all(np.diff(stamps) >= CONTACTS_PERIOD - 0.006)  # unchanged: at the period, not per joint state
+    legs = LegOdometry(probe.robot)
+    probe.effort[legs.joint_index[2]] = 0.0  # leg3 lifts off: its load is gone
+    assert spin_until(probe.executor, lambda: not probe.contacts[-1].in_contact[2], 5.0)
+    assert list(probe.contacts[-1].in_contact) == [True, True, False, True, True, True]
+    assert probe.contacts[-1].load[2] == pytest.approx(0.0, abs=1e-6)
+    assert len(probe.contacts) < probe.joint_states_sent / 5
 
 
 def test_without_the_imu_the_state_is_invalid_and_says_why(probe) -> None:

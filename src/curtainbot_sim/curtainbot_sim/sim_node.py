@@ -21,6 +21,9 @@ not the planner's end_effector_target. Its ground truth (what holds it: rack, su
 mount) goes to /sim only: topic `sim/panel_holders` (std_msgs/String, latched, on change,
 "free" or e.g. "suction,mount") and the `simulation` diagnostic. Fault injection for
 scenarios: service `sim/vacuum_leak` (std_srvs/SetBool: true opens a leak in the cup).
+The feet's ground truth: `sim/foot_positions` (PoseArray) and `sim/foot_contacts`
+(curtainbot_msgs/FootContacts: each foot's normal contact force, standing above
+TRUTH_CONTACT_LOAD), against which the estimator's contact detection is judged.
 
 The IMU: `imu/data` (sensor_msgs/Imu, frame_id imu_link) at `imu.rate`, each sample
 stamped with the sim time of the physics state it measured (so a message's stamp is up to a
@@ -61,13 +64,15 @@ from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.exceptions import HydraulicsError
 from curtainbot_hydraulics.machine_host import MachineBuses, spin_with_driver
 from curtainbot_model.config import default_config_path, load_robot_config
-from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
+from curtainbot_msgs.msg import EndEffectorTarget, FootContacts, JointCommand
 from curtainbot_sim.exceptions import SimError
 from curtainbot_sim.lockstep import LockstepGate
 from curtainbot_sim.machine import SimulatedMachine
 from curtainbot_sim.scenarios import carry_arm_positions, config_file, initial_state, load_scenarios
 from curtainbot_sim.sim_config import load_sim_config
 from curtainbot_sim.total_station import TotalStation
+
+TRUTH_CONTACT_LOAD = 1.0  # [N] a foot whose contacts carry less is not standing (the solver's residue)
 
 
 def _stamp(seconds: float):
@@ -142,6 +147,7 @@ class SimulationNode(Node):
         self.ee_pub = self.create_publisher(PoseStamped, "sim/ee_pose", 10)
         self.panel_pub = self.create_publisher(PoseStamped, "sim/panel_pose", 10)
         self.feet_pub = self.create_publisher(PoseArray, "sim/foot_positions", 10)
+        self.contacts_pub = self.create_publisher(FootContacts, "sim/foot_contacts", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         latched = QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -292,6 +298,12 @@ class SimulationNode(Node):
             _fill_pose(pose, position, orientation)
             feet.poses.append(pose)
         self.feet_pub.publish(feet)
+        contacts = FootContacts()
+        contacts.header.stamp, contacts.header.frame_id = stamp, "odom"
+        load = machine.foot_contact_forces()
+        contacts.load = [float(f) for f in load]
+        contacts.in_contact = [bool(f > TRUTH_CONTACT_LOAD) for f in load]
+        self.contacts_pub.publish(contacts)
 
     def diagnostics_callback(self) -> None:
         wall = time.monotonic() - self.wall_start

@@ -22,7 +22,7 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
 from curtainbot_model.model_report import standing_base_height
-from curtainbot_msgs.msg import EndEffectorTarget, JointCommand
+from curtainbot_msgs.msg import EndEffectorTarget, FootContacts, JointCommand
 from curtainbot_sim.imu_model import ImuModel
 from curtainbot_sim.sim_node import machine_nodes
 
@@ -65,6 +65,7 @@ class Probe:
             ("sim/ee_pose", PoseStamped),
             ("sim/panel_pose", PoseStamped),
             ("sim/foot_positions", PoseArray),
+            ("sim/foot_contacts", FootContacts),
         ):
             self.node.create_subscription(kind, topic, lambda msg, t=topic: self._store(t, msg), 10)
 
@@ -98,6 +99,9 @@ def test_clock_base_state_and_ground_truth(robot, machine_process) -> None:
         assert base.header.frame_id == "odom" and base.child_frame_id == "base_link"
         assert base.pose.pose.position.z == pytest.approx(standing_base_height(robot), abs=0.01)
         assert len(probe.last["sim/foot_positions"].poses) == 6
+        contacts = probe.last["sim/foot_contacts"]  # standing on six feet, which carry the robot's weight
+        assert list(contacts.in_contact) == [True] * 6
+        assert sum(contacts.load) == pytest.approx(robot.total_mass() * 9.81, rel=0.05)
         assert probe.counts["base_state"] > 3 * probe.counts["sim/ee_pose"]  # 500 Hz against 100 Hz
         joints = probe.last["joint_states"]  # the driver, from the simulated controller's CAN feedback
         assert list(joints.name) == list(robot.joint_names)
