@@ -85,8 +85,9 @@ def contact_summary(bag) -> dict | None:
     """The estimator's contact detection against the simulation's contacts, or None when the
     run has neither: the fraction of (truth sample, foot) pairs classified right, of the stance
     and of the swing samples, and each touchdown's and lift-off's detection delay [s] (the
-    first change of the estimate within DETECTION_WINDOW of the true one; none: missed). The
-    estimate holds from one message to the next."""
+    estimate's nearest change the same way within DETECTION_WINDOW, negative when it came
+    first: a foot unloaded before it lifts is let go early; none: missed). The estimate holds
+    from one message to the next."""
     if CONTACTS_ESTIMATE not in bag or CONTACTS_TRUTH not in bag:
         return None
     t_estimate = bag[CONTACTS_ESTIMATE].stamp()
@@ -105,22 +106,21 @@ def contact_summary(bag) -> dict | None:
         "stance_accuracy": float(correct[actual].mean()) if actual.any() else None,
         "swing_accuracy": float(correct[~actual].mean()) if (~actual).any() else None,
     }
-    period = float(np.median(np.diff(t_truth)))
     for name, on in (("touchdown", True), ("liftoff", False)):
         delays, missed = [], 0
         for foot in range(actual.shape[1]):
-            true_changes = _changes(t_truth, actual[:, foot], on, MIN_PHASE)
             estimated_changes = _changes(t_estimate, estimated[:, foot], on, 0.0)
-            for t0 in true_changes:
-                k = int(np.searchsorted(estimated_changes, t0 - period))  # the truth is sampled: up to a period late
-                if k < len(estimated_changes) and estimated_changes[k] <= t0 + DETECTION_WINDOW:
-                    delays.append(estimated_changes[k] - t0)
+            for t0 in _changes(t_truth, actual[:, foot], on, MIN_PHASE):
+                offsets = estimated_changes - t0
+                near = offsets[np.abs(offsets) <= DETECTION_WINDOW]
+                if len(near):
+                    delays.append(float(near[np.argmin(np.abs(near))]))
                 else:
                     missed += 1
         summary[f"{name}s"] = len(delays) + missed
         summary[f"{name}s_missed"] = missed
-        summary[f"{name}_delay_median"] = float(np.median(delays)) if delays else None
-        summary[f"{name}_delay_max"] = float(np.max(delays)) if delays else None
+        for statistic in ("median", "min", "max"):
+            summary[f"{name}_delay_{statistic}"] = float(getattr(np, statistic)(delays)) if delays else None
     return summary
 
 
@@ -141,8 +141,8 @@ ESTIMATION_BOUNDS = {  # issue 12's; config/scenarios.yaml may give them per sce
     "max_estimate_position_rms": 0.003,  # [m] with the total station's fix
     "max_unaided_drift_per_metre": 0.01,  # [-] horizontal, without the fix (replayed)
     "max_unaided_heading_error_deg": 0.5,  # [deg] without the fix (replayed)
-    "min_contact_accuracy": 0.95,  # [-] (truth sample, foot) pairs classified right
-    "max_touchdown_delay": 0.15,  # [s] median over the run's touchdowns
+    "min_contact_accuracy": 0.95,  # [-] (truth sample, foot) pairs classified right (wall_walking: 0.984)
+    "max_touchdown_delay": 0.05,  # [s] median over the run's touchdowns (wall_walking: 0 at the truth's 10 ms)
 }
 
 

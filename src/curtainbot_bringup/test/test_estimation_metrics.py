@@ -89,7 +89,7 @@ def test_the_estimation_is_judged_with_and_without_the_fix() -> None:
     missing = {m.name: m for m in estimation_metrics(None, None, {})}
     assert not missing["max_estimate_position_rms"].passed, "no estimate is a failure, not a pass"
     assert not missing["min_contact_accuracy"].passed, "no contact estimate neither"
-    contacts = {"accuracy": 0.97, "touchdown_delay_median": 0.2}
+    contacts = {"accuracy": 0.97, "touchdown_delay_median": 0.08}
     judged = {m.name: m for m in estimation_metrics(aided, unaided, {}, contacts)}
     assert judged["min_contact_accuracy"].passed and not judged["max_touchdown_delay"].passed
     standing = {m.name for m in estimation_metrics(aided, unaided, {}, {**contacts, "touchdown_delay_median": None})}
@@ -111,13 +111,14 @@ def test_contact_detection_is_judged_sample_by_sample_and_touchdown_by_touchdown
 
     # The truth at 100 Hz over 4 s: leg1 swings 1.0-1.5 s and 2.5-3.0 s (with a 20 ms bounce at
     # 1.52 s), the others stand throughout. The estimate: every change, touchdowns 60 ms late,
-    # lift-offs 30 ms late, and the second touchdown never seen (the foot kept in swing).
+    # the first lift-off 30 ms late, the second 30 ms early (the foot let go as it unloads), and
+    # the second touchdown never seen (the foot kept in swing).
     truth_t = np.round(np.arange(0.0, 4.0, 0.01), 6)
     leg1 = ~(((truth_t >= 1.0) & (truth_t < 1.5)) | ((truth_t >= 2.5) & (truth_t < 3.0)))
     leg1[(truth_t >= 1.52) & (truth_t < 1.54)] = False
     truth = np.ones((len(truth_t), 6), dtype=bool)
     truth[:, 0] = leg1
-    changes = [(0.0, True), (1.03, False), (1.56, True), (2.53, False)]  # then no touchdown at 3.0
+    changes = [(0.0, True), (1.03, False), (1.56, True), (2.47, False)]  # then no touchdown at 3.0
     estimate_t = [t for t, _ in changes]
     estimate = [[state] + [True] * 5 for _, state in changes]
     bag = {
@@ -125,17 +126,19 @@ def test_contact_detection_is_judged_sample_by_sample_and_touchdown_by_touchdown
         CONTACTS_ESTIMATE: _contact_topic(CONTACTS_ESTIMATE, estimate_t, estimate),
     }
     summary = contact_summary(bag)
-    # leg1 misclassified: 1.00-1.03, 1.50-1.52 and 1.54-1.56 (the bounce classified right), 2.50-2.53, 3.00-4.00
+    # leg1 misclassified: 1.00-1.03, 1.50-1.52 and 1.54-1.56 (the bounce classified right), 2.47-2.50, 3.00-4.00
     wrong = 3 + 2 + 2 + 3 + 100
     assert summary["samples"] == 6 * len(truth_t)
     assert summary["accuracy"] == pytest.approx(1.0 - wrong / (6 * len(truth_t)))
     swing_samples = int((~leg1).sum())
-    assert summary["swing_accuracy"] == pytest.approx(1.0 - (3 + 3) / swing_samples)
+    assert summary["swing_accuracy"] == pytest.approx(1.0 - 3 / swing_samples)
+    assert summary["stance_accuracy"] == pytest.approx(1.0 - (2 + 2 + 3 + 100) / (6 * len(truth_t) - swing_samples))
     assert summary["touchdowns"] == 2 and summary["touchdowns_missed"] == 1  # the bounce is not a touchdown
     # the touchdown after the swing is at 1.50 (the bounce's own lift-off and re-touch are not counted)
     assert summary["touchdown_delay_median"] == pytest.approx(0.06, abs=1e-9)
     assert summary["liftoffs"] == 2 and summary["liftoffs_missed"] == 0
     assert summary["liftoff_delay_max"] == pytest.approx(0.03, abs=1e-9)
+    assert summary["liftoff_delay_min"] == pytest.approx(-0.03, abs=1e-9)
 
 
 def test_no_contact_topics_no_contact_summary() -> None:

@@ -213,10 +213,21 @@ def result_of(handle, timeout: float):
     return future.result()
 
 
+REFERENCE_SPACING = 0.03  # [s] messages this close are judged by their gap as it is
+MAX_SPACING = 0.1  # [s] messages further apart (a stalled process) are not judged
+
+
 def velocity_step(targets: list[tuple[float, TrunkTarget]]) -> float:
     """Largest step of the trunk velocity target between consecutive messages beyond what
     their stamped acceleration feed-forward explains [m/s, rad/s] (zero for a C1 stream,
-    whatever the publishing jitter)."""
+    whatever the publishing jitter).
+
+    The trapezoid rule's own error grows as dt^3 (dt^3 / 12 times the snap), so the gap of
+    messages further apart than REFERENCE_SPACING is scaled by (REFERENCE_SPACING / dt)^3: a
+    smooth stream stays small at any spacing, a velocity step of 0.1 m/s still shows at
+    MAX_SPACING (a loaded 2-core machine's 100 Hz timer delivered only 26 of its pairs within
+    30 ms). Enough pairs for the check to mean something (not a rate bound).
+    """
     messages = [m for _, m in targets]
     t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in messages])
     v = np.array([[m.twist.linear.x, m.twist.linear.y, m.twist.angular.z] for m in messages])
@@ -224,14 +235,11 @@ def velocity_step(targets: list[tuple[float, TrunkTarget]]) -> float:
     if len(t) < 2:
         return 0.0
     dt = np.diff(t)
-    gap = np.diff(v, axis=0) - dt[:, None] * (a[1:] + a[:-1]) / 2.0
-    # consecutive samples only: across a message the loaded machine delayed, the trapezoid
-    # rule's own error (dt^3 / 12 times the snap) grows past any useful bound. Enough of
-    # them for the check to mean something (not a rate bound: a loaded CI machine's 100 Hz
-    # timer measured 49.6 Hz).
-    consecutive = dt < 0.03
-    assert consecutive.sum() >= 50, f"only {consecutive.sum()} consecutive targets to judge the stream by"
-    return float(np.abs(gap[consecutive]).max())
+    gap = np.abs(np.diff(v, axis=0) - dt[:, None] * (a[1:] + a[:-1]) / 2.0).max(axis=1)
+    judged = (dt > 0.0) & (dt < MAX_SPACING)
+    assert judged.sum() >= 50, f"only {judged.sum()} pairs of targets within {MAX_SPACING} s to judge the stream by"
+    scale = np.minimum(1.0, (REFERENCE_SPACING / dt[judged]) ** 3)
+    return float((gap[judged] * scale).max())
 
 
 def test_turn_in_place_is_accepted_reports_feedback_and_succeeds(graph) -> None:
