@@ -126,15 +126,9 @@ def contact_summary(bag) -> dict | None:
 
 def _changes(t: np.ndarray, state: np.ndarray, to: bool, min_before: float) -> np.ndarray:
     """Times at which `state` became `to` after at least `min_before` [s] the other way."""
-    edges = np.flatnonzero(state[1:] == to) + 1
-    edges = edges[state[edges - 1] != to]
-    if min_before <= 0.0:
-        return t[edges]
-    opposite = np.flatnonzero(state[1:] != to) + 1  # where each opposite phase began
-    opposite = opposite[state[opposite - 1] == to]
-    starts = np.concatenate([[0], opposite])
-    kept = [e for e in edges if t[e] - t[starts[np.searchsorted(starts, e) - 1]] >= min_before]
-    return t[np.array(kept, dtype=int)]
+    change = np.flatnonzero(state[1:] != state[:-1]) + 1
+    held = np.diff(np.concatenate([t[:1], t[change]]))  # how long the state before each change lasted
+    return t[change[(state[change] == to) & (held >= min_before)]]
 
 
 ESTIMATION_BOUNDS = {  # issue 12's; config/scenarios.yaml may give them per scenario

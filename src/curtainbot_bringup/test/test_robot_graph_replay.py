@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import pytest
 from ament_index_python.packages import get_package_prefix
 from nav_msgs.msg import Odometry
 from process_helpers import stop_process, wait_for_text
+from ros_helpers import spin_until
 
 from curtainbot_bags.bag_reader import read_bag
 from curtainbot_bringup.graph import Graph, apply_overrides, robot_graph
@@ -66,12 +66,8 @@ def test_the_robot_graph_estimates_and_controls_on_recorded_sensor_messages(tmp_
             text=True,
         )
         try:
-            deadline = time.monotonic() + 120.0
-            while replay.poll() is None and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.01)
-                runner.check()
-            for _ in range(50):  # what is still in flight
-                executor.spin_once(timeout_sec=0.01)
+            spin_until(executor, lambda: runner.check() or replay.poll() is not None, 120.0)  # check: the graph runs
+            spin_until(executor, lambda: False, 0.5)  # what is still in flight
         finally:
             stop_process(replay, timeout=10.0, kill_timeout=5.0)
         log = replay.stdout.read() if replay.stdout else ""

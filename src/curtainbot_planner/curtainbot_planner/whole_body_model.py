@@ -48,7 +48,7 @@ class WholeBodyModel:
         self.legs = [LegKinematics(spec) for spec in robot.legs]
         self._models: dict[float, pin.Model] = {}
         self._models_lock = threading.Lock()
-        self._local = threading.local()  # this thread's Data per model
+        self._local = threading.local()  # this thread's (model, Data) per payload
         self.model = self._model(0.0)[0]
         self.arm_joint_names = tuple(n for n in robot.joint_names if not n.startswith("leg"))
         joints = [self.model.joints[self.model.getJointId(n)] for n in self.arm_joint_names]
@@ -128,14 +128,14 @@ class WholeBodyModel:
     def _model(self, payload_mass: float) -> tuple[pin.Model, pin.Data]:
         """The model with a panel of `payload_mass` [kg] on ee_link and this thread's Data of it."""
         key = round(float(payload_mass), 6)
-        with self._models_lock:
-            if key not in self._models:
-                self._models[key] = build_model_with_payload(self.robot, key)
-            model = self._models[key]
-        datas = self._local.__dict__.setdefault("datas", {})
-        if key not in datas:
-            datas[key] = model.createData()
-        return model, datas[key]
+        mine = self._local.__dict__.setdefault("models", {})
+        if key not in mine:
+            with self._models_lock:
+                if key not in self._models:
+                    self._models[key] = build_model_with_payload(self.robot, key)
+                model = self._models[key]
+            mine[key] = (model, model.createData())
+        return mine[key]
 
     @property
     def data(self) -> pin.Data:
