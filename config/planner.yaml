@@ -79,3 +79,4 @@ planner:
       max_correction: 0.02       # [m] a larger error is refused and reported
       max_rate: 0.002            # [m/s] the applied shift's rate of change
       history: 1.0               # [s] model positions kept for the fixes' latency (50-150 ms)
+      max_tilt_std: 0.035        # [deg] fixes taken while base_state's roll or pitch std is larger are not kept (the estimator's start-up)

@@ -112,6 +112,15 @@ def base_pose_from_odometry(message: Odometry) -> tuple[np.ndarray, np.ndarray]:
     return pose_from_message(message.pose.pose)
 
 
+def tilt_std_from_odometry(message: Odometry) -> float:
+    """[rad] the larger of the pose's roll and pitch standard deviations (REP 103's x, y, z,
+    roll, pitch, yaw covariance order); infinite for a covariance that is not one."""
+    roll, pitch = message.pose.covariance[21], message.pose.covariance[28]
+    if not (math.isfinite(roll) and math.isfinite(pitch)) or roll < 0.0 or pitch < 0.0:
+        return math.inf
+    return math.sqrt(max(roll, pitch))
+
+
 def diagnostic_status(level: bytes, message: str, values: dict[str, object]) -> DiagnosticStatus:
     return DiagnosticStatus(
         level=level,

@@ -10,6 +10,10 @@ by minus this error and judges the phases on the model's position plus the error
 The error is the mean of the recent residuals within `gate` of their median (a reflection
 is 5 cm off); the applied shift follows it at most `max_rate`, so a new fix, a blockage or
 the first lock never steps the target. No fix for `window`: the shift returns to zero.
+A fix taken while the estimate's tilt was still uncertain (its standard deviation beyond
+`max_tilt_std`: the estimator's start-up, 0.1 deg off at 1 s and settled after about 3 s)
+is not kept: the mean would carry that transient for a whole window after it has gone
+(2.5 mm at a grasp 3.6 s into a closed-loop run against 0.1 mm settled).
 
 A panel is picked where the suction frame really was: what of the error the shift had not
 yet taken out at the grasp displaced the panel on the cup (2 mm in a closed-loop ceiling
@@ -36,9 +40,10 @@ class DockingCorrectionConfig:
     max_correction: float = 0.02  # [m] a larger error is refused (the wrong prism, a bad set-up)
     max_rate: float = 0.002  # [m/s] how fast the applied shift may change
     history: float = 1.0  # [s] the model's prism positions kept (beyond the fixes' latency)
+    max_tilt_std: float = 0.035  # [deg] a fix taken while the estimate's roll or pitch is less sure is not kept
 
     def validate(self) -> DockingCorrectionConfig:
-        for key in ("window", "gate", "max_correction", "max_rate", "history"):
+        for key in ("window", "gate", "max_correction", "max_rate", "history", "max_tilt_std"):
             if not getattr(self, key) > 0.0:
                 raise ValueError(f"docking_correction.{key} must be positive, got {getattr(self, key)}")
         if self.min_fixes < 1:
@@ -52,7 +57,7 @@ class DockingCorrection:
     def __init__(self, config: DockingCorrectionConfig) -> None:
         self.config = config.validate()
         self.prism = np.array(config.prism, dtype=float)
-        self._model: deque[tuple[float, np.ndarray]] = deque()  # (stamp, prism in odom), stamp order
+        self._model: deque[tuple[float, np.ndarray, bool]] = deque()  # (stamp, prism in odom, tilt settled)
         self._residuals: deque[tuple[float, np.ndarray]] = deque()  # (stamp, measured - model)
         self.error = np.zeros(3)  # [m] the model's error now estimated (zero: none)
         self.applied = np.zeros(3)  # [m] the shift applied (rate-limited)
@@ -64,28 +69,42 @@ class DockingCorrection:
         """The residuals in the window at the last update."""
         return len(self._residuals)
 
-    def record_model(self, stamp: float, ee_position: np.ndarray, ee_rotation: np.ndarray) -> None:
+    @property
+    def tilt_settled(self) -> bool:
+        """Whether the estimate's tilt was within `max_tilt_std` at the newest model pose."""
+        return bool(self._model) and self._model[-1][2]
+
+    def record_model(
+        self, stamp: float, ee_position: np.ndarray, ee_rotation: np.ndarray, tilt_std: float = 0.0
+    ) -> None:
         """The model's ee_link pose in odom at `stamp` (from the estimated base and the
-        joints); the prism's position is kept for the fixes to come."""
+        joints), and the estimate's roll / pitch standard deviation then [rad]; the prism's
+        position is kept for the fixes to come."""
         if self._model and stamp <= self._model[-1][0]:
             return
-        self._model.append((stamp, np.asarray(ee_position, dtype=float) + np.asarray(ee_rotation) @ self.prism))
+        prism = np.asarray(ee_position, dtype=float) + np.asarray(ee_rotation) @ self.prism
+        self._model.append((stamp, prism, bool(tilt_std <= np.radians(self.config.max_tilt_std))))
         while self._model and self._model[0][0] < stamp - self.config.history:
             self._model.popleft()
 
     def model_at(self, stamp: float) -> np.ndarray | None:
-        """The model's prism position at `stamp`, interpolated; None outside the history."""
+        """The model's prism position at `stamp`, interpolated; None outside the history or
+        where the estimate's tilt had not settled."""
         if not self._model or not self._model[0][0] <= stamp <= self._model[-1][0]:
             return None
-        stamps = np.array([s for s, _ in self._model])
+        stamps = np.array([s for s, _, _ in self._model])
         k = int(np.searchsorted(stamps, stamp))
         if stamps[k] == stamp:
-            return self._model[k][1].copy()
-        (t0, p0), (t1, p1) = self._model[k - 1], self._model[k]
+            _, p, settled = self._model[k]
+            return p.copy() if settled else None
+        (t0, p0, settled0), (t1, p1, settled1) = self._model[k - 1], self._model[k]
+        if not (settled0 and settled1):
+            return None
         return p0 + (stamp - t0) / (t1 - t0) * (p1 - p0)
 
     def on_fix(self, stamp: float, measured: np.ndarray) -> bool:
-        """The suction prism measured in odom at `stamp`; whether the model had a position then."""
+        """The suction prism measured in odom at `stamp`; whether it was kept (the model had a
+        position then, on a settled tilt)."""
         model = self.model_at(stamp)
         if model is None:
             return False

@@ -111,6 +111,7 @@ class PlannerNode(Node):
         self._pending_start = None
         self._reserved = False
         self._base: Stamped | None = None
+        self._tilt_std = math.inf  # [rad] the estimate's roll / pitch uncertainty with _base
         self._arm: Stamped | None = None
         self._wbc: Stamped | None = None
         self._wbc_report: WbcReport | None = None
@@ -203,6 +204,7 @@ class PlannerNode(Node):
             return
         stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
         self._base = Stamped((position, rotation), stamp)
+        self._tilt_std = conversions.tilt_std_from_odometry(message)
 
     def joint_states_callback(self, message: JointState) -> None:
         names = self.planner.model.arm_joint_names
@@ -328,7 +330,7 @@ class PlannerNode(Node):
         suction prism (docking_correction); one WARN per episode of a refused correction."""
         model = self._model_ee()
         if model is not None:
-            self._docking.record_model(self._base.stamp, model[0], model[1])
+            self._docking.record_model(self._base.stamp, model[0], model[1], self._tilt_std)
         shift = self._docking.update(now, dt, sample.end_effector.rotation)
         if self._docking.refused != self._docking_refused:
             self._docking_refused = self._docking.refused
@@ -408,6 +410,7 @@ class PlannerNode(Node):
                 "docking_error_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.error),
                 "docking_shift_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.applied),
                 "docking_fixes": self._docking.fixes,
+                "docking_tilt_settled": self._docking.tilt_settled,
                 "panel_on_cup_mm": " ".join(f"{1e3 * v:.2f}" for v in self._docking.on_cup),
             }
         message = DiagnosticArray()

@@ -4,6 +4,8 @@ late, noisy and now and then off by a reflection."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -23,7 +25,7 @@ def ee_pose(t: float, velocity: np.ndarray, yaw_rate: float = 0.0) -> tuple[np.n
 
 
 def run(
-    error: np.ndarray,
+    error: np.ndarray | Callable[[float], np.ndarray],
     duration: float,
     velocity: np.ndarray | None = None,
     yaw_rate: float = 0.0,
@@ -33,9 +35,12 @@ def run(
     fixes_until: float = np.inf,
     config: DockingCorrectionConfig | None = None,
     seed: int = 3,
+    tilt_std: Callable[[float], float] = lambda t: 0.0,
 ) -> tuple[DockingCorrection, list[np.ndarray]]:
-    """Step the correction as the planner does; the shifts it returned, tick by tick."""
+    """Step the correction as the planner does; the shifts it returned, tick by tick. `error`
+    (the real prism from the model's) and the estimate's `tilt_std` [rad] may vary in time."""
     velocity = np.zeros(3) if velocity is None else velocity
+    error_at = error if callable(error) else lambda t: error
     rng = np.random.default_rng(seed)
     correction = DockingCorrection(config or DockingCorrectionConfig())
     pending: list[tuple[float, float, np.ndarray]] = []  # (delivery, stamp, measured)
@@ -43,10 +48,10 @@ def run(
     for k in range(round(duration / DT)):
         t = k * DT
         position, rotation = ee_pose(t, velocity, yaw_rate)
-        correction.record_model(t, position, rotation)
+        correction.record_model(t, position, rotation, tilt_std(t))
         if t + 1e-9 >= next_fix and t < fixes_until:
             next_fix += FIX_PERIOD
-            measured = position + rotation @ PRISM + error + noise * rng.standard_normal(3)
+            measured = position + rotation @ PRISM + error_at(t) + noise * rng.standard_normal(3)
             if rng.random() < outliers:
                 measured = measured + 0.05 * rng.choice([-1.0, 1.0], 3) / np.sqrt(3.0)
             pending.append((t + rng.uniform(*latency), t, measured))
@@ -120,6 +125,24 @@ def test_a_panel_grasped_before_the_shift_caught_up_is_carried_to_the_mark() -> 
     assert not correction.on_cup.any()
 
 
+def test_fixes_taken_before_the_estimates_tilt_settled_are_not_kept() -> None:
+    """The estimator's start-up (closed-loop wall_walking): the estimate's tilt is 0.1 deg off
+    at first, 2.5 mm at the prism, and settles with its standard deviation; a grasp 3.6 s in
+    must see the settled error, not a window's mean that still holds the transient."""
+    settled = np.array([0.0, 0.0, -0.0001])
+    tilt_std = lambda t: np.radians(0.06 * np.exp(-t / 2.0) + 0.025)  # noqa: E731 (as measured, deg)
+    transient = lambda t: settled + np.array([0.0, 0.0, -0.004]) * np.exp(-t / 1.0)  # noqa: E731
+    window_config = DockingCorrectionConfig(min_fixes=5)
+    gated, _ = run(transient, 3.6, tilt_std=tilt_std, config=window_config)
+    ungated, _ = run(transient, 3.6, config=window_config)
+    assert np.radians(window_config.max_tilt_std) >= tilt_std(3.6)  # settled by now
+    assert np.linalg.norm(gated.error - settled) < 0.0003
+    assert np.linalg.norm(ungated.error - settled) > 0.0005  # what the gate removes
+    assert gated.tilt_settled
+    never, shifts = run(settled, 3.6, tilt_std=lambda t: np.radians(0.1))
+    assert never.fixes == 0 and not never.tilt_settled and not shifts[-1].any()
+
+
 def test_a_fix_outside_the_models_history_is_not_used() -> None:
     correction = DockingCorrection(DockingCorrectionConfig())
     assert not correction.on_fix(0.0, np.zeros(3))  # no model yet
@@ -135,6 +158,7 @@ def test_a_fix_outside_the_models_history_is_not_used() -> None:
     [
         ({"window": 0.0}, "window must be positive"),
         ({"min_fixes": 0}, "min_fixes must be at least 1"),
+        ({"max_tilt_std": -0.1}, "max_tilt_std must be positive"),
         ({"prism": (0.0, float("nan"), 0.0)}, "prism must be 3 finite numbers"),
     ],
 )
