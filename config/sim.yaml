@@ -72,6 +72,19 @@ imu:
   accel_turn_on_bias: 9.81e-3      # [m/s^2] 1 mg 1-sigma per axis, drawn once per run
   accel_resolution: 1.197e-3       # [m/s^2] LSB of a 16-bit word over +-4 g (our choice; 0: no quantisation)
   bias_time: 100.0                 # [s] the bias random walk's 1-sigma excursion over this time is the bias instability (rate random walk density = instability / sqrt(bias_time)); our choice, about the Allan floor's averaging time
+# The machine as built, not as drawn (curtainbot_sim.machine_errors): drawn once per run from
+# the seed, uniform within the bounds; the controller, the planner and the estimator keep the
+# nominal model. Tolerances of a welded and machined frame of this size (our choice):
+machine_errors:
+  enabled: true
+  seed: 23                     # [-] numpy Generator seed: the run's machine
+  link_length: 0.003           # [m] each link's joint-to-joint length within +-3 mm
+  joint_zero_offset: 0.0035    # [rad] each joint's zero within +-0.2 deg (a cylinder mount's tolerance)
+  mass_fraction: 0.10          # [-] each link's mass within +-10 % (inertia scaled with it)
+  chassis_com: 0.02            # [m] the chassis' centre of mass within 2 cm of the drawing's
+  cylinder_friction: 300.0     # [N] each cylinder's seal friction (dry), drawn in 50-100 % of this; as joint frictionloss
+  transducer_noise: 3.0e-6     # [m] 1 sigma on each measured extension (magnetostrictive class); the CAN feedback's 10 um LSB on top
+
 # A robotic total station on the site's control points tracking a prism on the chassis
 # (curtainbot_sim.total_station): `total_station/prism` (geometry_msgs/PointStamped in map, the
 # building's frame = the simulation's world), stamped when measured, delivered after the

@@ -47,7 +47,8 @@ from curtainbot_hydraulics.simulated_controller import ControllerTiming, Frame, 
 from curtainbot_model.config import RobotConfig
 from curtainbot_model.cylinder_set import CylinderSet
 from curtainbot_sim.imu_model import ImuModel
-from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, weld_here
+from curtainbot_sim.machine_errors import MachineErrors, draw_machine_errors
+from curtainbot_sim.scene import InitialState, Mount, Scene, build_scene, nominal_robot_spec, weld_here
 from curtainbot_sim.sim_config import SimConfig
 
 CAPTURE_ANGLE = math.radians(5.0)  # [rad] the cup catches / the clips engage within this of the mark
@@ -81,20 +82,37 @@ def yaw_quaternion(yaw: float) -> np.ndarray:
 
 class MujocoPlant:
     """MuJoCo as the controller's mechanical plant (the `RodPlant` interface): rod extensions
-    and velocities measured through the cylinder geometry, piston forces applied as joint torques."""
+    and velocities measured through the cylinder geometry, piston forces applied as joint
+    torques. The cylinders are mounted with the machine's joint zero offsets (a transducer
+    length means the nominal angle plus the offset), and the extensions are read with the
+    transducers' noise."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, scene: Scene, cylinders: CylinderSet) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        scene: Scene,
+        cylinders: CylinderSet,
+        errors: MachineErrors | None = None,
+        seed: int = 0,
+    ) -> None:
         self.model, self.data = model, data
         self.cylinders = cylinders
         self._qpos, self._dof = scene.joint_qpos, scene.joint_dof
         self._joint_of_cylinder = cylinders.joint_index
         self._joint_count = len(cylinders.joint_names)
+        errors = errors or MachineErrors.none(self._joint_count)
+        self._zero_offset = errors.joint_zero_offset
+        self._noise = errors.transducer_noise
+        self._rng = np.random.default_rng(seed)
         self.after_step: Callable[[float], None] | None = None  # called with the step's start time
         self.measure()
 
     def measure(self) -> None:
-        lengths, self.arms = self.cylinders.lengths_and_moment_arms(self.data.qpos[self._qpos])
+        lengths, self.arms = self.cylinders.lengths_and_moment_arms(self.data.qpos[self._qpos] + self._zero_offset)
         self.extension = lengths - self.cylinders.retracted_length
+        if self._noise > 0.0:
+            self.extension = self.extension + self._noise * self._rng.standard_normal(len(lengths))
         self.velocity = self.arms * self.data.qvel[self._dof][self._joint_of_cylinder]
 
     def step(self, force: np.ndarray, dt: float) -> None:
@@ -125,11 +143,15 @@ class SimulatedMachine:
     ) -> None:
         self.robot = robot
         self.sim = sim
-        self.scene: Scene = build_scene(robot, sim, with_panel=with_panel, mount=mount)
+        self.cylinders = CylinderSet(robot)
+        _, start_arms = self.cylinders.lengths_and_moment_arms(np.asarray(initial.joint_positions, dtype=float))
+        self.errors = draw_machine_errors(
+            sim.machine_errors, nominal_robot_spec(robot), robot.joint_names, self.cylinders.joint_index, start_arms
+        )
+        self.scene: Scene = build_scene(robot, sim, with_panel=with_panel, mount=mount, errors=self.errors)
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         self.mount = mount
-        self.cylinders = CylinderSet(robot)
         self._joint_of_cylinder = self.cylinders.joint_index
         self._joint_count = len(robot.joint_names)
         self._qpos = self.scene.joint_qpos
@@ -140,7 +162,9 @@ class SimulatedMachine:
         self._clip_anchor = np.zeros(3)  # [m] where the clips caught the panel's centre of mass
         self._at_mark_for = 0.0  # [s] the held panel within the mount's engage distance / angle of its mark
         self._set_initial_state(initial)
-        self.plant = MujocoPlant(self.model, self.data, self.scene, self.cylinders)
+        self.plant = MujocoPlant(
+            self.model, self.data, self.scene, self.cylinders, self.errors, seed=sim.machine_errors.seed + 1
+        )
         self.imu = ImuModel(sim.imu)
         self.imu_steps_per_sample = round(1.0 / (sim.imu.rate * sim.physics.timestep))
         self.imu_samples: deque[ImuSample] = deque(maxlen=IMU_BACKLOG)

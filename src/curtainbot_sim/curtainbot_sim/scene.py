@@ -33,6 +33,7 @@ from curtainbot_model.config import RobotConfig
 from curtainbot_model.urdf_generator import build_urdf
 from curtainbot_sim.exceptions import SceneError
 from curtainbot_sim.imu_model import imu_mounting
+from curtainbot_sim.machine_errors import MachineErrors, apply_to_spec
 from curtainbot_sim.sim_config import SimConfig
 
 ROBOT_GROUP, PANEL_GROUP = 1, 2
@@ -87,8 +88,13 @@ class Scene:
         return self.panel_body >= 0
 
 
-def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
-    spec = mujoco.MjSpec.from_string(build_urdf(robot))
+def nominal_robot_spec(robot: RobotConfig) -> mujoco.MjSpec:
+    """The robot as the controller's model has it (the generated URDF), not yet compiled."""
+    return mujoco.MjSpec.from_string(build_urdf(robot))
+
+
+def _robot_spec(robot: RobotConfig, sim: SimConfig, errors: MachineErrors | None) -> mujoco.MjSpec:
+    spec = nominal_robot_spec(robot)
     spec.compiler.fusestatic = False  # keep leg<i>_foot and ee_link as bodies
     spec.compiler.discardvisual = True
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE  # the URDF's inertials only
@@ -112,6 +118,8 @@ def _robot_spec(robot: RobotConfig, sim: SimConfig) -> mujoco.MjSpec:
     for joint in robot.joint_names:
         spec.joint(joint).damping = [sim.physics.joint_damping, 0.0, 0.0]  # linear term only
         spec.joint(joint).armature = sim.physics.joint_armature
+    if errors is not None:
+        apply_to_spec(errors, spec, robot.joint_names)
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = ROBOT_GROUP, ROBOT_GROUP
         geom.friction = [sim.physics.ground_friction, 0.005, 0.0001]
@@ -212,11 +220,19 @@ def _add_panel(spec: mujoco.MjSpec, robot: RobotConfig, sim: SimConfig, mount: M
         )
 
 
-def build_scene(robot: RobotConfig, sim: SimConfig, *, with_panel: bool = True, mount: Mount | None = None) -> Scene:
-    """Compile the scene; the panel's holders are placed by `place_panel` once the start pose is set."""
+def build_scene(
+    robot: RobotConfig,
+    sim: SimConfig,
+    *,
+    with_panel: bool = True,
+    mount: Mount | None = None,
+    errors: MachineErrors | None = None,
+) -> Scene:
+    """Compile the scene (the nominal robot, or the one with `errors`); the panel's holders
+    are placed by `place_panel` once the start pose is set."""
     if mount is not None and not with_panel:
         raise SceneError("a mount fixture needs the panel")
-    spec = _robot_spec(robot, sim)
+    spec = _robot_spec(robot, sim, errors)
     _add_floor(spec, sim)
     if with_panel:
         _add_panel(spec, robot, sim, mount)

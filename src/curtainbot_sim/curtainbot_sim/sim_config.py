@@ -11,6 +11,7 @@ from typing import Any
 import yaml
 
 from curtainbot_sim.exceptions import SimConfigError
+from curtainbot_sim.machine_errors import MachineErrorsConfig
 from curtainbot_sim.total_station import TotalStationConfig
 
 FLOOR_KINDS = ("flat", "rough", "stepped")
@@ -104,6 +105,7 @@ class SimConfig:
     imu: ImuConfig = ImuConfig()
     total_station: TotalStationConfig = dataclasses.field(default_factory=TotalStationConfig)
     suction_prism: TotalStationConfig = SUCTION_PRISM
+    machine_errors: MachineErrorsConfig = dataclasses.field(default_factory=MachineErrorsConfig)
 
     def with_floor(self, kind: str) -> SimConfig:
         return dataclasses.replace(
@@ -171,10 +173,12 @@ def parse_sim_config(raw: dict[str, Any]) -> SimConfig:
         imu=_section(ImuConfig, raw.get("imu"), "imu"),
         total_station=_section(TotalStationConfig, raw.get("total_station"), "total_station"),
         suction_prism=_section(TotalStationConfig, raw.get("suction_prism"), "suction_prism", SUCTION_PRISM),
+        machine_errors=_section(MachineErrorsConfig, raw.get("machine_errors"), "machine_errors"),
     )
     try:
         config.total_station.validate()
         config.suction_prism.validate("suction_prism")
+        config.machine_errors.validate()
     except ValueError as error:
         raise SimConfigError(str(error)) from error
     _choice(config.floor.kind, FLOOR_KINDS, "floor.kind")

@@ -26,16 +26,19 @@ def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine)
     data.qfrc_applied[:] = 0.0
     plant.step(forces, machine.model.opt.timestep)
     applied = data.qfrc_applied[machine.scene.joint_dof]
-    # Independent per-cylinder geometry (the triangle of pins), torque = F dL/dtheta.
+    # Independent per-cylinder geometry (the triangle of pins), torque = F dL/dtheta, at the
+    # joint angles the cylinders are mounted for (the machine's zero offsets).
+    offset = machine.errors.joint_zero_offset
+    assert np.any(offset)  # the machine is not the model
     expected = np.zeros(len(robot.joint_names))
     for c, spec in enumerate(robot.cylinders):
         geometry = CylinderGeometry(spec, robot.joint(spec.joint))
         j = robot.joint_names.index(spec.joint)
-        expected[j] += geometry.joint_torque(float(q_before[j]), float(forces[c]))
+        expected[j] += geometry.joint_torque(float(q_before[j] + offset[j]), float(forces[c]))
     assert applied == pytest.approx(expected, rel=1e-6, abs=1e-3)
     # And the measured rod velocities are dL/dt of the measured lengths.
     dt = 1e-6
-    q = machine.joint_positions
+    q = machine.joint_positions + offset
     lengths = machine.cylinders.lengths(q)
     ahead = machine.cylinders.lengths(q + dt * machine.joint_velocities)
     assert plant.velocity == pytest.approx((ahead - lengths) / dt, rel=1e-4, abs=1e-7)
@@ -49,12 +52,14 @@ def test_starts_in_static_equilibrium_with_the_valves_closed(robot, make_machine
     for _ in range(500):  # 1 s, axes DISABLED: valves centred, the oil holds the load
         machine.advance(0.002)
         carried.append(machine.foot_contact_forces().sum())
-    weight = robot.total_mass() * 9.81
+    weight = machine.model.body_subtreemass[machine.scene.base_body] * 9.81  # the machine's, not the model's
+    assert weight != pytest.approx(robot.total_mass() * 9.81, rel=1e-3)
     # Averaged over the last 0.5 s: the feet stick (no-slip friction), the trunk rocks a little.
     assert np.mean(carried[250:]) == pytest.approx(weight, rel=0.01)
-    # The soft ground contact settles by a few mm; the cylinders themselves hold (< 1 mrad).
+    # The soft ground contact settles by a few mm; the cylinders themselves hold (< 1.5 mrad:
+    # 1.2 on this machine, whose chassis COM sits 2 cm off and loads the legs unevenly).
     assert np.linalg.norm(machine.base_pose().position - start_base) < 5e-3
-    assert np.abs(machine.joint_positions - start_q).max() < 1e-3
+    assert np.abs(machine.joint_positions - start_q).max() < 1.5e-3
 
 
 def _panel_in_ee(machine) -> np.ndarray:
