@@ -14,19 +14,15 @@ closes the bag, so the file is valid after either signal.
 from __future__ import annotations
 
 import importlib
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
 from curtainbot_bags.bag_writer import BagWriter
@@ -38,6 +34,7 @@ from curtainbot_bags.recording_config import (
     load_recording_config,
     validate,
 )
+from curtainbot_ros_tools.node_process import ros_process, spin_until_stopped
 
 
 def message_class(msgtype: str) -> type:
@@ -209,27 +206,18 @@ def make_executor():
 
 
 def main(args: list[str] | None = None) -> int:
-    stop = threading.Event()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    node = None
-    try:
-        node = BagRecorderNode()
-        executor = make_executor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except ExternalShutdownException:
-        pass
-    except BagsError as error:
-        print(f"bag_recorder: {error}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with ros_process(args) as stop:
+        node = None
+        try:
+            node = BagRecorderNode()
+            spin_until_stopped(node, stop, make_executor())
+        except BagsError as error:
+            print(f"bag_recorder: {error}", file=sys.stderr)
+            return 1
+        finally:
+            if node is not None:
+                node.close()
+                node.destroy_node()
     return 0
 
 

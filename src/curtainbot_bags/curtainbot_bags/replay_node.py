@@ -19,10 +19,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -31,7 +31,7 @@ from curtainbot_bags.bag_reader import RawMessage, iter_raw, read_index
 from curtainbot_bags.exceptions import BagsError
 from curtainbot_bags.recorder_node import message_class
 from curtainbot_bags.replay import CLOCK_TOPIC, ReplayOptions, ReplayStats, play, schedule
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ros_process
 
 
 def replay_qos(offered: list) -> QoSProfile:
@@ -74,11 +74,12 @@ class BagReplayNode(Node):
         if publisher is not None:
             publisher.publish(message.data)  # serialized bytes, as recorded
 
-    def replay(self, ack_timeout: float = 2.0) -> ReplayStats:
-        """Play the timeline; then wait (up to ack_timeout per topic) until the reliable
-        subscribers acknowledged everything, so that exiting loses no message in flight."""
+    def replay(self, ack_timeout: float = 2.0, stopped: Callable[[], bool] = lambda: False) -> ReplayStats:
+        """Play the timeline until its end or `stopped()`; then wait (up to ack_timeout per
+        topic) until the reliable subscribers acknowledged everything, so that exiting loses
+        no message in flight."""
         timeline = schedule(iter_raw(self.bag, self.publishers_by_topic), self.options, self.index.start_time_ns)
-        stats = play(timeline, self.publish_message, stopped=lambda: not rclpy.ok(context=self.context))
+        stats = play(timeline, self.publish_message, stopped=lambda: stopped() or not rclpy.ok(context=self.context))
         for topic, publisher in self.publishers_by_topic.items():
             if not publisher.wait_for_all_acked(Duration(seconds=ack_timeout)):
                 self.get_logger().warning(f"{topic}: not every subscriber acknowledged within {ack_timeout} s")
@@ -116,33 +117,25 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, ReplayOptions]:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     args, options = parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = None
-    try:
-        node = BagReplayNode(args.bag, options)
-        started = time.monotonic()
-        while rclpy.ok() and (
-            time.monotonic() < started + args.delay
-            or (time.monotonic() < started + args.wait_for_subscribers and not node.all_subscribed())
-        ):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        stats = node.replay(args.ack_timeout)
-        counts = ", ".join(f"{t} {n}" for t, n in sorted(stats.published.items()))
-        node.get_logger().info(f"played {counts or 'nothing'}; latest {stats.late * 1e3:.1f} ms behind schedule")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-        # SIGINT shut the context down under the executor (rclpy's signal handler races
-        # the wait set's creation and the taking of a message): a clean stop.
-    except BagsError as error:
-        print(f"replay_bag: {error}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with ros_process(argv) as stop:
+        node = None
+        try:
+            node = BagReplayNode(args.bag, options)
+            started = time.monotonic()
+            while not stop.is_set() and (
+                time.monotonic() < started + args.delay
+                or (time.monotonic() < started + args.wait_for_subscribers and not node.all_subscribed())
+            ):
+                rclpy.spin_once(node, timeout_sec=0.05)
+            stats = node.replay(args.ack_timeout, stopped=stop.is_set)
+            counts = ", ".join(f"{t} {n}" for t, n in sorted(stats.published.items()))
+            node.get_logger().info(f"played {counts or 'nothing'}; latest {stats.late * 1e3:.1f} ms behind schedule")
+        except BagsError as error:
+            print(f"replay_bag: {error}", file=sys.stderr)
+            return 1
+        finally:
+            if node is not None:
+                node.destroy_node()
     return 0
 
 

@@ -20,11 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
@@ -34,7 +32,7 @@ from curtainbot_estimation.estimation_config import load_estimation_config
 from curtainbot_estimation.sensor_messages import JointOrder, contact_schedule, imu_sample, prism_fix
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import FootContacts, SwingFootTargets
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ros_process, spin_until_stopped
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
@@ -205,21 +203,13 @@ def fill_odometry(msg: Odometry, estimate: BaseEstimate, stamp) -> Odometry:
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
+    with ros_process(args) as stop:
         node = EstimatorNode()
-        claim_unique_node_name(node)  # before it acts: a second estimator refuses to start
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-    finally:
-        if node is not None:
+        try:
+            claim_unique_node_name(node)  # before it acts: a second estimator refuses to start
+            spin_until_stopped(node, stop)
+        finally:
             node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 

@@ -30,7 +30,6 @@ from collections import deque
 from collections.abc import Callable
 
 import can
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
@@ -58,7 +57,7 @@ from curtainbot_hydraulics.ros_conversions import (
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_model.exceptions import ModelError
 from curtainbot_msgs.msg import CylinderStates, DriverStatus, JointCommand
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ros_process, spin_until_stopped
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
@@ -416,30 +415,21 @@ def _next_time(previous: float, period: float, now: float) -> float:
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = HydraulicsDriverNode()
-        claim_unique_node_name(node)  # before it acts: a second driver refuses to start
-        if node.get_parameter("autoconfigure").value:
-            node.configure_or_raise()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-        # SIGINT shut the context down under the executor (rclpy's signal handler races
-        # the wait set's creation and the taking of a message): a clean stop.
-    except HydraulicsError as error:
-        print(f"hydraulics_driver: {error}")
-        raise SystemExit(1) from error
-    finally:
-        if node is not None:
-            node.hold_and_close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    with ros_process(args) as stop:
+        node = None
+        try:
+            node = HydraulicsDriverNode()
+            claim_unique_node_name(node)  # before it acts: a second driver refuses to start
+            if node.get_parameter("autoconfigure").value:
+                node.configure_or_raise()
+            spin_until_stopped(node, stop)
+        except HydraulicsError as error:
+            print(f"hydraulics_driver: {error}")
+            raise SystemExit(1) from error
+        finally:
+            if node is not None:
+                node.hold_and_close()
+                node.destroy_node()
 
 
 if __name__ == "__main__":

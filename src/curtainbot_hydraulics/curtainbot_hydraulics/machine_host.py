@@ -12,14 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from curtainbot_hydraulics.can_bus import CanBusSet, ReceivedFrame
 from curtainbot_hydraulics.driver_config import DriverConfig
 from curtainbot_hydraulics.exceptions import BusError
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ros_process, spin_until_stopped
 
 Frame = tuple[int, int, bytes]  # (channel index, CAN ID, data)
 
@@ -69,29 +67,17 @@ def spin_with_driver(
     ends the process with status 1 and its message."""
     from curtainbot_hydraulics.driver_node import HydraulicsDriverNode
 
-    rclpy.init(args=args)
-    nodes: list[Node] = []
-    try:
-        add_nodes(nodes)
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-        # SIGINT shut the context down under the executor (rclpy's signal handler races
-        # the wait set's creation and the taking of a message): a clean stop.
-    except errors as error:
-        print(f"{name}: {error}")
-        raise SystemExit(1) from error
-    finally:
-        for node in nodes:
-            if isinstance(node, HydraulicsDriverNode):
-                node.hold_and_close()
-        for node in reversed(nodes):
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    with ros_process(args) as stop:
+        nodes: list[Node] = []
+        try:
+            add_nodes(nodes)
+            spin_until_stopped(nodes, stop)
+        except errors as error:
+            print(f"{name}: {error}")
+            raise SystemExit(1) from error
+        finally:
+            for node in nodes:
+                if isinstance(node, HydraulicsDriverNode):
+                    node.hold_and_close()
+            for node in reversed(nodes):
+                node.destroy_node()

@@ -35,7 +35,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -61,7 +61,7 @@ from curtainbot_planner.planner_config import (
 )
 from curtainbot_planner.rotations import angle_between, yaw_of
 from curtainbot_planner.target_sampling import WholeBodyPlan
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ProcessStop, ros_process, spin_until_stopped
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import claim_unique_node_name
 
@@ -92,8 +92,10 @@ class ActiveGoal:
 
 
 class PlannerNode(Node):
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, stop: ProcessStop | None = None, **kwargs) -> None:
+        """`stop`: the process's stop (node_process): the goals being executed end when it is set."""
         super().__init__("planner", **kwargs)
+        self._process_stop = stop or ProcessStop()
         defaults = flatten_planner_config(PlannerConfig())
         for name, value in defaults.items():
             self.declare_parameter(name, value)
@@ -546,7 +548,7 @@ class PlannerNode(Node):
         thread.start()
         while thread.is_alive():
             thread.join(PLANNING_POLL_PERIOD)
-            if goal_handle.is_cancel_requested or not rclpy.ok(context=self.context):
+            if goal_handle.is_cancel_requested or not self._running():
                 return "cancelled"
         if "error" in outcome:
             return outcome["error"]
@@ -584,6 +586,7 @@ class PlannerNode(Node):
                 goal.walking,
                 float(goal.request.panel_mass),
                 self.config.release.max_carried_fraction,
+                grasp_wait=self.config.docking_correction.grasp_wait,
             )
         with self._lock:
             self._goal, self._reserved = goal, False
@@ -592,7 +595,7 @@ class PlannerNode(Node):
         progress = self._progress_of(goal)
         period = 1.0 / self.config.feedback_rate
         try:
-            while rclpy.ok(context=self.context):
+            while self._running():
                 time.sleep(period)
                 with self._lock:
                     t = self._plan_time()
@@ -632,6 +635,10 @@ class PlannerNode(Node):
                     start = self.planner.start_from(self._plan, t, self._arm_joints())
                     self._plan = self.planner.plan_stand(start, payload)
 
+    def _running(self) -> bool:
+        """The process runs on: an execute callback's loop ends when it stops."""
+        return rclpy.ok(context=self.context) and not self._process_stop.is_set()
+
     def _ee_errors(self, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:
         measured = self._measured_ee()
         if measured is None:
@@ -660,6 +667,7 @@ class PlannerNode(Node):
             self._gripper(now),
             carried,
             self._machine_problem(now),
+            self._docking.ready_to_grasp,
         )
         step = supervisor.step(t, measured)
         if step.request_suction is not None:
@@ -741,25 +749,13 @@ def main(args: list[str] | None = None) -> None:
     # Planning runs in Python beside the 100 Hz target timer: switch threads often enough
     # that the timer keeps its rate while a goal is being planned.
     sys.setswitchinterval(5e-4)
-    rclpy.init(args=args)
-    node = PlannerNode()
-    executor = MultiThreadedExecutor(num_threads=4)
-    executor.add_node(node)
-    try:
-        claim_unique_node_name(node)  # before it acts: a second planner refuses to start (and accepts no goal)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-        # SIGINT shut the context down under the executor (rclpy's signal handler races
-        # the wait set's creation and the taking of a message): a clean stop.
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    with ros_process(args) as stop:
+        node = PlannerNode(stop)
+        try:
+            claim_unique_node_name(node)  # before it acts: a second planner refuses to start (and accepts no goal)
+            spin_until_stopped(node, stop, MultiThreadedExecutor(num_threads=4))
+        finally:
+            node.destroy_node()
 
 
 if __name__ == "__main__":

@@ -17,17 +17,15 @@ import dataclasses
 import sys
 from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from curtainbot_model.config import default_config_path, load_robot_config
 from curtainbot_msgs.msg import EndEffectorTarget, JointCommand, SwingFootTargets, TrunkTarget, WbcStatus
-from curtainbot_ros_tools.shutdown import shutting_down
+from curtainbot_ros_tools.node_process import ros_process, spin_until_stopped
 from curtainbot_ros_tools.source_monitor import SourceMonitor
 from curtainbot_ros_tools.unique_name import claim_unique_node_name
 from curtainbot_wbc import conversions
@@ -142,23 +140,13 @@ def episode_key(command) -> tuple:
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
+    with ros_process(args) as stop:
         node = WbcNode()
-        claim_unique_node_name(node)  # before it acts: a second wbc refuses to start
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not shutting_down():
-            raise
-        # SIGINT shut the context down under the executor (rclpy's signal handler races
-        # the wait set's creation and the taking of a message): a clean stop.
-    finally:
-        if node is not None:
+        try:
+            claim_unique_node_name(node)  # before it acts: a second wbc refuses to start
+            spin_until_stopped(node, stop)
+        finally:
             node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 
