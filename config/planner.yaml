@@ -80,5 +80,3 @@ planner:
       max_rate: 0.002            # [m/s] the applied shift's rate of change
       history: 1.0               # [s] model positions kept for the fixes' latency (50-150 ms)
       max_tilt_std: 0.035        # [deg] fixes taken while base_state's roll or pitch std is larger are not kept (the estimator's start-up)
-      grasp_fixes: 20            # [-] the pick waits at the plan's start until the window holds this many (the panel's place on the cup is the error at the grasp)
-      grasp_wait: 15.0           # [s] at most this long; then the goal stops with nothing picked

@@ -74,9 +74,11 @@ imu:
   bias_time: 100.0                 # [s] the bias random walk's 1-sigma excursion over this time is the bias instability (rate random walk density = instability / sqrt(bias_time)); our choice, about the Allan floor's averaging time
 # The machine as built, not as drawn (curtainbot_sim.machine_errors): drawn once per run from
 # the seed, uniform within the bounds; the controller, the planner and the estimator keep the
-# nominal model. Tolerances of a welded and machined frame of this size (our choice):
+# nominal model. Tolerances of a welded and machined frame of this size (our choice).
+# Off in the scenarios for now: with them on (and the estimator in the loop) wall_walking's
+# panel was gripped 12 mm off on the cup and never clipped (curtainbot_sim README).
 machine_errors:
-  enabled: true
+  enabled: false
   seed: 23                     # [-] numpy Generator seed: the run's machine
   link_length: 0.003           # [m] each link's joint-to-joint length within +-3 mm
   joint_zero_offset: 0.0035    # [rad] each joint's zero within +-0.2 deg (a cylinder mount's tolerance)

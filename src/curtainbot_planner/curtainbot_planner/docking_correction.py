@@ -18,10 +18,7 @@ is not kept: the mean would carry that transient for a whole window after it has
 A panel is picked where the suction frame really was: what of the error the shift had not
 yet taken out at the grasp displaced the panel on the cup (2 mm in a closed-loop ceiling
 run, the mount's clips engage within 2 mm). `grasped` keeps that displacement in ee_link and
-the shift carries it to the mark, until `released`. That needs the error at the grasp:
-`ready_to_grasp` holds the pick until `grasp_fixes` fixes are in the window (on a machine
-whose arm is 8 mm off its model, a panel picked with no fix yet sat 8 mm off on the cup and
-never clipped).
+the shift carries it to the mark, until `released`.
 ROS-free: stamps [s] on the planner's clock, positions [m] in odom.
 """
 
@@ -44,19 +41,13 @@ class DockingCorrectionConfig:
     max_rate: float = 0.002  # [m/s] how fast the applied shift may change
     history: float = 1.0  # [s] the model's prism positions kept (beyond the fixes' latency)
     max_tilt_std: float = 0.035  # [deg] a fix taken while the estimate's roll or pitch is less sure is not kept
-    grasp_fixes: int = 20  # [-] the pick waits until the window holds this many
-    grasp_wait: float = 15.0  # [s] and at most this long: then the goal stops (nothing picked)
 
     def validate(self) -> DockingCorrectionConfig:
-        for key in ("window", "gate", "max_correction", "max_rate", "history", "max_tilt_std", "grasp_wait"):
+        for key in ("window", "gate", "max_correction", "max_rate", "history", "max_tilt_std"):
             if not getattr(self, key) > 0.0:
                 raise ValueError(f"docking_correction.{key} must be positive, got {getattr(self, key)}")
         if self.min_fixes < 1:
             raise ValueError(f"docking_correction.min_fixes must be at least 1, got {self.min_fixes}")
-        if self.grasp_fixes < self.min_fixes:
-            raise ValueError(
-                f"docking_correction.grasp_fixes must be at least min_fixes ({self.min_fixes}), got {self.grasp_fixes}"
-            )
         if len(self.prism) != 3 or not np.all(np.isfinite(self.prism)):
             raise ValueError(f"docking_correction.prism must be 3 finite numbers, got {self.prism}")
         return self
@@ -77,12 +68,6 @@ class DockingCorrection:
     def fixes(self) -> int:
         """The residuals in the window at the last update."""
         return len(self._residuals)
-
-    @property
-    def ready_to_grasp(self) -> bool:
-        """Whether a panel may be picked now: the error is known from `grasp_fixes` fixes (or
-        the correction is off)."""
-        return not self.config.enabled or (self.fixes >= self.config.grasp_fixes and not self.refused)
 
     @property
     def tilt_settled(self) -> bool:

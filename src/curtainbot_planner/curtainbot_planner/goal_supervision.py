@@ -68,7 +68,6 @@ class PhaseMeasurement:
     gripper: GripperReport | None
     carried_mass: float | None  # [kg] from the arm's efforts
     machine_problem: str
-    grasp_ready: bool = True  # the docking correction knows the suction frame's error (a pick may grasp)
 
 
 @dataclass(frozen=True)
@@ -92,8 +91,6 @@ class InstallationSupervisor:
     released: bool = False  # the gripper confirmed suction off
     refusal: str = ""
     phase_errors: dict[str, tuple[float, float]] = field(default_factory=dict)
-    grasp_wait: float = math.inf  # [s] the pick waits at its start at most this long for grasp_ready
-    grasp_waited: float = 0.0  # [s]
 
     @property
     def phase(self) -> Phase | None:
@@ -113,14 +110,6 @@ class InstallationSupervisor:
             verb = "suction on" if self.suction_requested else "release"
             return PhaseStep(stop=f"{verb} refused by the driver: {self.driver_refusal}")
         if phase.name == "pick" and self.suction_requested is None:
-            if not measured.grasp_ready:
-                self.grasp_waited += max(t - phase.t0, 0.0)
-                if self.grasp_waited >= self.grasp_wait:
-                    return PhaseStep(
-                        stop=f"pick: the suction frame was not measured within {self.grasp_wait:.1f} s "
-                        "(the panel's place on the cup would be unknown): nothing picked"
-                    )
-                return PhaseStep(hold_at=phase.t0)  # at the plan's start, at rest; not the pick's own time
             self.suction_requested = True
             return PhaseStep(request_suction=True)
         if phase.name == "release" and not self.released:

@@ -586,7 +586,6 @@ class PlannerNode(Node):
                 goal.walking,
                 float(goal.request.panel_mass),
                 self.config.release.max_carried_fraction,
-                grasp_wait=self.config.docking_correction.grasp_wait,
             )
         with self._lock:
             self._goal, self._reserved = goal, False
@@ -667,7 +666,6 @@ class PlannerNode(Node):
             self._gripper(now),
             carried,
             self._machine_problem(now),
-            self._docking.ready_to_grasp,
         )
         step = supervisor.step(t, measured)
         if step.request_suction is not None:

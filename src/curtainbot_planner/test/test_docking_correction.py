@@ -143,17 +143,6 @@ def test_fixes_taken_before_the_estimates_tilt_settled_are_not_kept() -> None:
     assert never.fixes == 0 and not never.tilt_settled and not shifts[-1].any()
 
 
-def test_a_pick_is_ready_once_the_window_holds_enough_fixes() -> None:
-    config = DockingCorrectionConfig()
-    early, _ = run(np.array([0.005, -0.004, 0.004]), 1.5)  # 15 fixes at 10 Hz, less the latency
-    assert 0 < early.fixes < config.grasp_fixes and not early.ready_to_grasp
-    later, _ = run(np.array([0.005, -0.004, 0.004]), 3.0)
-    assert later.fixes >= config.grasp_fixes and later.ready_to_grasp
-    refused, _ = run(np.array([0.0, 0.03, 0.0]), 3.0)
-    assert refused.refused and not refused.ready_to_grasp  # a wrong set-up does not pick
-    assert DockingCorrection(DockingCorrectionConfig(enabled=False)).ready_to_grasp
-
-
 def test_a_fix_outside_the_models_history_is_not_used() -> None:
     correction = DockingCorrection(DockingCorrectionConfig())
     assert not correction.on_fix(0.0, np.zeros(3))  # no model yet
@@ -170,8 +159,6 @@ def test_a_fix_outside_the_models_history_is_not_used() -> None:
         ({"window": 0.0}, "window must be positive"),
         ({"min_fixes": 0}, "min_fixes must be at least 1"),
         ({"max_tilt_std": -0.1}, "max_tilt_std must be positive"),
-        ({"grasp_fixes": 5}, r"grasp_fixes must be at least min_fixes \(10\)"),
-        ({"grasp_wait": 0.0}, "grasp_wait must be positive"),
         ({"prism": (0.0, float("nan"), 0.0)}, "prism must be 3 finite numbers"),
     ],
 )

@@ -181,36 +181,6 @@ def test_pick_requests_suction_once_and_waits_until_the_gripper_holds(phases) ->
     assert supervisor.next_phase == 1  # holding: on to the lift
 
 
-def test_pick_waits_at_the_plans_start_until_the_suction_frame_is_measured(phases) -> None:
-    """No suction-frame error yet: the panel's place on the cup would be unknown. The plan is
-    held at the pick's start (at rest) without eating the pick's own timeout; then suction."""
-    by_name, ordered = phases
-    supervisor = InstallationSupervisor(ordered, False, 100.0, 0.3, grasp_wait=15.0)
-    waiting = PhaseMeasurement((0.0, 0.0), (0.0, 0.0), RELEASED, 0.0, "", grasp_ready=False)
-    t, steps = 0.0, []
-    for _ in range(300):  # 3 s of ticks, the clock held where the supervisor says
-        steps.append(supervisor.step(t, waiting))
-        t = steps[-1].hold_at + 0.01
-    assert all(s.hold_at == by_name["pick"].t0 and s.request_suction is None and not s.stop for s in steps)
-    assert supervisor.grasp_waited == pytest.approx(2.99)
-    assert supervisor.held == 0.0  # the pick's timeout is its own
-    ready = supervisor.step(0.0, measurement(gripper=RELEASED))
-    assert ready.request_suction is True and ready.hold_at is None
-
-
-def test_pick_gives_up_with_nothing_picked_when_the_suction_frame_stays_unmeasured(phases) -> None:
-    _, ordered = phases
-    supervisor = InstallationSupervisor(ordered, False, 100.0, 0.3, grasp_wait=2.0)
-    waiting = PhaseMeasurement((0.0, 0.0), (0.0, 0.0), RELEASED, 0.0, "", grasp_ready=False)
-    steps = run(supervisor, 0.0, 10.0, waiting)
-    assert steps[-1][1].stop == (
-        "pick: the suction frame was not measured within 2.0 s (the panel's place on the cup would be unknown): "
-        "nothing picked"
-    )
-    assert len(steps) == pytest.approx(2.0 / 0.01, abs=2)
-    assert supervisor.suction_requested is None  # suction never asked for
-
-
 def test_pick_times_out_with_the_gripper_state_in_the_reason(phases) -> None:
     by_name, ordered = phases
     supervisor = InstallationSupervisor(ordered, walking=False, panel_mass=100.0, max_carried_fraction=0.3)

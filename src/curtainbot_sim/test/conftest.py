@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,12 @@ def robot() -> RobotConfig:
 @pytest.fixture(scope="session")
 def sim_config() -> SimConfig:
     return load_sim_config(config_file("sim.yaml", "curtainbot_sim"))
+
+
+@pytest.fixture(scope="session")
+def sim_with_errors(sim_config) -> SimConfig:
+    """The configured simulation on a machine that is not its model (machine_errors on)."""
+    return dataclasses.replace(sim_config, machine_errors=dataclasses.replace(sim_config.machine_errors, enabled=True))
 
 
 @pytest.fixture(scope="session")

@@ -15,8 +15,8 @@ from curtainbot_sim.scene import weld_here
 from curtainbot_sim.sim_config import SimConfig
 
 
-def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine) -> None:
-    machine = make_machine()
+def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine, sim_with_errors) -> None:
+    machine = make_machine(sim=sim_with_errors)
     plant: MujocoPlant = machine.plant
     rng = np.random.default_rng(3)
     forces = rng.uniform(-5e4, 5e4, len(robot.cylinders))
@@ -44,8 +44,8 @@ def test_piston_forces_become_joint_torques_by_virtual_work(robot, make_machine)
     assert plant.velocity == pytest.approx((ahead - lengths) / dt, rel=1e-4, abs=1e-7)
 
 
-def test_starts_in_static_equilibrium_with_the_valves_closed(robot, make_machine) -> None:
-    machine = make_machine()
+def test_starts_in_static_equilibrium_with_the_valves_closed(robot, make_machine, sim_with_errors) -> None:
+    machine = make_machine(sim=sim_with_errors)
     start_base = machine.base_pose().position
     start_q = machine.joint_positions
     carried = []

@@ -4,8 +4,6 @@ millimetres from where the nominal kinematics (Pinocchio) put it."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -17,7 +15,6 @@ from curtainbot_model.cylinder_set import CylinderSet
 from curtainbot_model.urdf_generator import build_urdf
 from curtainbot_sim.machine_errors import MIN_LINK, MachineErrorsConfig, draw_machine_errors
 from curtainbot_sim.scene import build_scene, nominal_robot_spec
-from curtainbot_sim.sim_config import SimConfig
 
 
 def _nominal_ee(robot, base_position: np.ndarray, base_rotation: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -68,8 +65,8 @@ def test_disabled_is_the_nominal_machine(robot) -> None:
     assert not errors.joint_zero_offset.any() and not errors.joint_friction.any() and errors.transducer_noise == 0.0
 
 
-def test_the_errors_reach_the_compiled_model(robot) -> None:
-    sim = SimConfig()
+def test_the_errors_reach_the_compiled_model(robot, sim_with_errors) -> None:
+    sim = sim_with_errors
     errors, _ = _draw(robot, sim.machine_errors)
     nominal = build_scene(robot, sim, with_panel=False).model
     real = build_scene(robot, sim, with_panel=False, errors=errors).model
@@ -95,22 +92,22 @@ def test_the_errors_reach_the_compiled_model(robot) -> None:
     assert not nominal.dof_frictionloss.any()
 
 
-def test_the_real_ee_link_is_millimetres_from_the_nominal_kinematics(robot, make_machine) -> None:
+def test_the_real_ee_link_is_millimetres_from_the_nominal_kinematics(robot, make_machine, sim_with_errors) -> None:
     """At the start pose, Pinocchio's nominal forward kinematics on the joint angles the
     transducers report against MuJoCo's ee_link: the machine's few-mm error, which the docking
     correction must take out."""
-    machine = make_machine()
+    machine = make_machine(sim=sim_with_errors)
     measured_q = machine.joint_positions + machine.errors.joint_zero_offset  # what the transducers say
     nominal_ee = _nominal_ee(robot, machine.base_pose().position, machine.base_rotation(), measured_q)
     error = np.linalg.norm(machine.ee_pose().position - nominal_ee)
     assert 0.5e-3 < error < 0.02
-    nominal = make_machine(sim=dataclasses.replace(SimConfig(), machine_errors=MachineErrorsConfig(enabled=False)))
+    nominal = make_machine()  # the configured scenarios' machine: the nominal one
     exact = _nominal_ee(robot, nominal.base_pose().position, nominal.base_rotation(), nominal.joint_positions)
     assert np.linalg.norm(nominal.ee_pose().position - exact) < 1e-6  # the nominal machine is the model
 
 
-def test_the_transducers_report_the_mounted_lengths_with_their_noise(make_machine) -> None:
-    machine = make_machine()
+def test_the_transducers_report_the_mounted_lengths_with_their_noise(make_machine, sim_with_errors) -> None:
+    machine = make_machine(sim=sim_with_errors)
     plant = machine.plant
     q = machine.joint_positions + machine.errors.joint_zero_offset
     exact = machine.cylinders.lengths(q) - machine.cylinders.retracted_length
