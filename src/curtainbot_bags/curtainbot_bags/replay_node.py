@@ -121,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         node = None
         try:
             node = BagReplayNode(args.bag, options)
+            stop.interrupts = False  # from here a stop ends the replay's loops (the acks still waited for)
             started = time.monotonic()
             while not stop.is_set() and (
                 time.monotonic() < started + args.delay

@@ -36,9 +36,6 @@ class ProcessStop:
     def is_set(self) -> bool:
         return self._event.is_set()
 
-    def set(self) -> None:
-        self._event.set()
-
     def on_signal(self, number: int, frame: object) -> None:
         self._event.set()
         if self.interrupts:
