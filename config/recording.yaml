@@ -28,7 +28,7 @@ bag_recorder:
       - /sim/foot_positions
       - /driver_status
       - /imu/data
-      - /sim/base_state
+      - /estimation/base_state
       - /total_station/prism
       - /total_station/suction_prism
       - /estimation/suction_prism
@@ -50,7 +50,7 @@ bag_recorder:
       - geometry_msgs/msg/PoseArray     # leg1..leg6 foot positions in odom (simulation)
       - curtainbot_msgs/msg/DriverStatus  # the driver's state, faults and gripper (fault scenarios)
       - sensor_msgs/msg/Imu             # the chassis IMU (simulated: MuJoCo's sensors with MEMS errors)
-      - nav_msgs/msg/Odometry           # ground-truth base_link in odom (simulation)
+      - nav_msgs/msg/Odometry           # the base estimator's (shadow mode in simulation)
       - geometry_msgs/msg/PointStamped  # the total station's prism fix in map
       - geometry_msgs/msg/PointStamped  # the suction frame's prism fix in map
       - geometry_msgs/msg/PointStamped  # the same carried to odom by the estimator (the planner's docking correction)

@@ -10,7 +10,7 @@ Choices:
   samples, so the planner's sampling (100 Hz) does not show up as error; samples before
   the first or after the last target are left out. The end-effector uses the simulation's
   ground truth /sim/ee_pose when recorded, else the WBC's own task error (wbc_status);
-  the trunk uses /base_state (the base estimator's: tracking as the controller sees it).
+  the trunk uses /base_state (the state estimate on the robot, the ground truth in sim).
 - Stamps are header stamps (the publishers' clock: sim time in simulation); a topic whose
   stamps are all zero falls back to log time.
 - Contact forces and the support margin are taken from cycles that were solved (not the

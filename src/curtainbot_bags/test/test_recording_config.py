@@ -44,7 +44,7 @@ def test_the_installed_file_is_the_workspace_config() -> None:
     assert config.topic_types()["/sim/foot_positions"] == "geometry_msgs/msg/PoseArray"
     assert config.topic_types()["/driver_status"] == "curtainbot_msgs/msg/DriverStatus"  # the fault scenarios'
     assert config.topic_types()["/imu/data"] == "sensor_msgs/msg/Imu"
-    assert config.topic_types()["/sim/base_state"] == "nav_msgs/msg/Odometry"  # the truth, beside the estimate
+    assert config.topic_types()["/estimation/base_state"] == "nav_msgs/msg/Odometry"  # the shadow estimator's
     assert config.topic_types()["/total_station/suction_prism"] == "geometry_msgs/msg/PointStamped"
     assert config.topic_types()["/estimation/suction_prism"] == "geometry_msgs/msg/PointStamped"  # the docking's input
     assert len(config.topics) == 21

@@ -1,8 +1,9 @@
 """How well the base estimator did in a simulated run, against the simulation's truth.
 
-The WBC and the planner control on the estimator's `/base_state`; the simulation's truth is
-on `/sim/base_state`, for judging only. Each estimate is compared with the truth sample at or
-just before its stamp (both at 2-5 ms).
+In the sim graph the estimator runs in shadow mode: it publishes `/estimation/base_state`
+while the WBC still controls on the simulation's `/base_state`, so that its errors are
+measured on the closed loop's own motion before the loop is closed through it. Each estimate
+is compared with the truth sample at or just before its stamp (both at 2-5 ms).
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ import numpy as np
 
 from curtainbot_bringup.scenario_metrics import Metric
 
-ESTIMATE = "/base_state"
-TRUTH = "/sim/base_state"
+ESTIMATE = "/estimation/base_state"
+TRUTH = "/base_state"
 CONTACTS_ESTIMATE = "/estimation/foot_contacts"  # on each change of contact, and every 0.1 s
 CONTACTS_TRUTH = "/sim/foot_contacts"  # every 10 ms
 DETECTION_WINDOW = 0.5  # [s] an estimated touchdown (lift-off) this long after the true one is its detection

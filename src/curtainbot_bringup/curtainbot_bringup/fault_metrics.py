@@ -14,7 +14,7 @@ import numpy as np
 
 PANEL = "/sim/panel_pose"
 EE = "/sim/ee_pose"
-BASE = "/sim/base_state"  # the truth
+BASE = "/base_state"
 FEET = "/sim/foot_positions"
 FOOT_TARGETS = "/swing_foot_targets"
 DRIVER_STATUS = "/driver_status"

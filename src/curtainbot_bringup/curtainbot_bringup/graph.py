@@ -8,7 +8,7 @@ lines are built, see `commands.py`).
 
 | graph | processes (package/executable) | clock |
 |---|---|---|
-| `sim` | machine (simulation + hydraulics_driver), base_estimator, wbc, planner, [bag_recorder] | sim time |
+| `sim` | machine (simulation + hydraulics_driver), base_estimator (shadow), wbc, planner, [bag_recorder] | sim time |
 | `robot` | hydraulics_driver (socketcan, can0..can2), base_estimator, wbc, planner, [bag_recorder] | wall clock |
 """
 
@@ -119,7 +119,10 @@ def wbc_process(sim_time: bool) -> GraphProcess:
     )
 
 
-def estimator_process(sim_time: bool) -> GraphProcess:
+ESTIMATE_TOPIC_IN_SIMULATION = "estimation/base_state"  # shadow mode: the WBC controls on the simulation's
+
+
+def estimator_process(sim_time: bool, base_state_topic: str = "base_state") -> GraphProcess:
     """The base estimator (IMU, joint states, contact schedule -> base_state). Its start pose
     (odom's origin and heading) is the operator's: `--set base_estimator.start_x=...`."""
     return GraphProcess(
@@ -131,6 +134,7 @@ def estimator_process(sim_time: bool) -> GraphProcess:
             **_clock(sim_time),
             "robot_config": ROBOT_CONFIG,
             "estimation_config": ESTIMATION_CONFIG,
+            "base_state_topic": base_state_topic,
         },
         declared={"base_estimator": {"start_x": float, "start_y": float, "start_yaw": float}},
     )
@@ -191,7 +195,8 @@ def bag_recorder_process(output_dir: str | Path, sim_time: bool) -> GraphProcess
 
 
 def sim_graph(record: str | Path | None = None) -> Graph:
-    processes = [machine_process(), estimator_process(True), wbc_process(True), planner_process(True)]
+    estimator = estimator_process(True, ESTIMATE_TOPIC_IN_SIMULATION)
+    processes = [machine_process(), estimator, wbc_process(True), planner_process(True)]
     if record:
         processes.append(bag_recorder_process(record, True))
     return Graph("sim", tuple(processes))

@@ -23,7 +23,6 @@ from curtainbot_sim.scenarios import Scenario
 
 GROUND_TRUTH_EE = "/sim/ee_pose"
 GROUND_TRUTH_PANEL = "/sim/panel_pose"
-TRUTH_BASE = "/sim/base_state"
 FEET = "/sim/foot_positions"
 TOUCHDOWN_SETTLE = 0.2  # [s] after touchdown before a stance foot's slip is counted
 FALL_HEIGHT = 0.5  # [m] base_link below this: the robot has fallen
@@ -100,7 +99,7 @@ def common_metrics(bag, robot: RobotConfig, tilt_bound_deg: float) -> list[Metri
     pull = np.array([c.max_pull_force for c in robot.cylinders])
     outside = np.maximum(np.maximum(-extension, extension - stroke), 0.0)
     ratio = np.where(force >= 0.0, force / push, -force / pull)
-    base = bag[TRUTH_BASE]
+    base = bag["/base_state"]
     height = base.field("pose.pose.position.z")
     tilt = _tilt(_quaternions(base, "pose.pose.orientation"))
     return [
@@ -168,7 +167,7 @@ def install_metrics(bag, scenario: Scenario, bounds: dict[str, float]) -> list[M
         ),
     ]
     if "min_walk_speed_during_docking" in bounds:
-        base = bag[TRUTH_BASE]
+        base = bag["/base_state"]
         base_t = base.stamp()
         docking = (phases == "align") | (phases == "dock") | (phases == "adjust")
         if docking.any():
@@ -198,7 +197,7 @@ def _panel_motion_after(bag, released_at: float) -> float:
 
 def turn_metrics(bag, scenario: Scenario, bounds: dict[str, float], sent_at: float, foot_radius: float) -> list[Metric]:
     """Fixed-point turning: heading reached, base drift, stance-foot slip."""
-    base = bag[TRUTH_BASE]
+    base = bag["/base_state"]
     base_t = base.stamp()
     after = base_t >= sent_at
     xy = _xyz(base, "pose.pose.position")[after, :2]

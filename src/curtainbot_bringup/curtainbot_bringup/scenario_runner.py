@@ -3,12 +3,12 @@
     run_scenario wall_walking --output runs
 
 starts the `sim` graph (the machine process with the scenario's world, the base estimator
-that the WBC and the planner control on, wbc, planner, the bag recorder, the driver's CAN log) with run_graph's
+in shadow mode, wbc, planner, the bag recorder, the driver's CAN log) with run_graph's
 machinery, checks that no node but the recorder reads the simulation's truth (/sim/*),
 enables the driver, waits until the machine follows, sends
 the scenario's goal, shows the progress, stops the graph cleanly, and writes beside the bag:
 summary.json ({"scenario", "metrics": [...], "real_time_factor", "estimation": the
-estimator's errors against the truth, "estimation_unaided": the same of the bag replayed
+shadow estimator's errors against the truth, "estimation_unaided": the same of the bag replayed
 without the total station; an experiment's metrics judge both}), report/ (the bag
 analysis: tables and plots) and logs/ (each process's output). Exit status 0 when every
 metric meets its bound, 1 when one misses, 2 when the run could not be made.
@@ -57,7 +57,7 @@ class ScenarioRun:
     report: dict
 
     fault: Fault | None = None
-    estimation: dict | None = None  # estimation_summary: the estimator against the truth
+    estimation: dict | None = None  # estimation_summary: the shadow estimator against the truth
 
     @property
     def passed(self) -> bool:
@@ -73,7 +73,7 @@ class ScenarioRun:
         if self.estimation is not None:
             e = self.estimation
             rows.append(
-                f"estimator: position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
+                f"estimator (shadow): position RMS {1e3 * e['position_error_rms']:.1f} mm, max "
                 f"{1e3 * e['position_error_max']:.1f} mm, final {1e3 * e['position_error_final']:.1f} mm; heading "
                 f"final {e['heading_error_final_deg']:.2f} deg; tilt max {e['tilt_error_max_deg']:.2f} deg; "
                 f"valid {100 * e['valid_fraction']:.0f} %"

@@ -1,4 +1,4 @@
-"""The estimator's errors on synthetic recordings with a known answer (no ROS):
+"""The estimator's shadow-mode errors on synthetic recordings with a known answer (no ROS):
 a constant offset, a heading error, a drift over a walked path."""
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 
 BAG = Path(__file__).parent / "data" / "standing_sensors"
 SENSORS = ("/clock", "/imu/data", "/joint_states")  # what is replayed: the machine's measurements
-TRUTH = "/sim/base_state"  # in the bag for judging only
+TRUTH = "/base_state"  # in the bag for judging only
 UP_TIMEOUT = 90.0  # [s] a bound, not an expectation (a loaded 2-core machine)
 RATE = 0.5  # the replay at half speed: the graph's timers run on the bag's clock either way
 

@@ -3,8 +3,8 @@
 Subscribes `imu/data` (sensor_msgs/Imu, the IMU's axes; orientation not used), `joint_states`
 (the driver's: positions, velocities and efforts of the 24 joints, any order) and
 `swing_foot_targets` (the planner's contact schedule). Publishes `base_state`
-(nav_msgs/Odometry of base_link in odom, pose and twist covariances) after every IMU sample
-once started, and `diagnostics` (`base_estimator:
+(nav_msgs/Odometry of base_link in odom, pose and twist covariances; parameter
+`base_state_topic`) after every IMU sample once started, and `diagnostics` (`base_estimator:
 state`: OK, or ERROR with the reasons while the estimate is invalid; the counters) at
 `diagnostics_rate`, and `estimation/foot_contacts` (curtainbot_msgs/FootContacts: the feet
 detected standing and their loads) at every change of contact. An invalid estimate is still
@@ -60,6 +60,7 @@ class EstimatorNode(Node):
             ("start_x", 0.0),
             ("start_y", 0.0),
             ("start_yaw", 0.0),
+            ("base_state_topic", "base_state"),
             ("diagnostics_rate", 10.0),
         ):
             self.declare_parameter(name, overrides.get(name, default))
@@ -73,7 +74,7 @@ class EstimatorNode(Node):
         start = (value("start_x"), value("start_y"), value("start_yaw"))
         self.estimator = BaseEstimator(config, robot, start_xy_yaw=start)
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.odometry_pub = self.create_publisher(Odometry, "base_state", qos)
+        self.odometry_pub = self.create_publisher(Odometry, value("base_state_topic"), qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_subscription(Imu, "imu/data", self.imu_callback, qos)
         self.create_subscription(JointState, "joint_states", self.joint_states_callback, qos)

@@ -5,8 +5,7 @@ python-can's `virtual` bus connects buses of one process only, so the simulated 
 planner and the WBC run in their own processes over DDS, as on the robot.
 
 Time: the simulation owns it. Every `publish_period` of physics it publishes /clock and
-sim/base_state (the truth: the controllers control on the estimator's base_state); every
-node of the graph runs with use_sim_time, and the driver's own clock
+base_state; every node of the graph runs with use_sim_time, and the driver's own clock
 (timeouts, watchdog, heartbeats) is the simulation's time too, so the graph behaves the
 same at any real-time factor. The physics waits while the newest joint_commands is older
 than `max_command_lag`, or the planner's newest end_effector_target older than
@@ -144,7 +143,7 @@ class SimulationNode(Node):
         self._holders: tuple[str, ...] | None = None
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self.base_pub = self.create_publisher(Odometry, "sim/base_state", qos)  # the truth: for judging, never control
+        self.base_pub = self.create_publisher(Odometry, "base_state", qos)
         self.ee_pub = self.create_publisher(PoseStamped, "sim/ee_pose", 10)
         self.panel_pub = self.create_publisher(PoseStamped, "sim/panel_pose", 10)
         self.feet_pub = self.create_publisher(PoseArray, "sim/foot_positions", 10)

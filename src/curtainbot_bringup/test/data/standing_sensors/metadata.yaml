@@ -46,7 +46,7 @@ rosbag2_bagfile_information:
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
   - message_count: 150
     topic_metadata:
-      name: /sim/base_state
+      name: /base_state
       offered_qos_profiles: []
       serialization_format: cdr
       type: nav_msgs/msg/Odometry
