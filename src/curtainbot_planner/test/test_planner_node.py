@@ -24,7 +24,6 @@ import pytest
 import yaml
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from process_helpers import stop_process
 from rclpy.action import ActionClient
@@ -35,7 +34,7 @@ from std_srvs.srv import SetBool
 from curtainbot_msgs.action import InstallPanel, TurnInPlace, WalkTo
 from curtainbot_msgs.msg import DriverStatus, EndEffectorTarget, TrunkTarget, WbcStatus
 from curtainbot_planner.conversions import pose_from_message, pose_message
-from curtainbot_planner.planner_config import PlannerConfig, planner_config_from_dict, unflatten_parameters
+from curtainbot_planner.planner_config import planner_config_from_dict, unflatten_parameters
 from curtainbot_planner.rotations import angle_between, rotation_from_rpy
 from curtainbot_planner.whole_body_model import WholeBodyModel
 
@@ -60,9 +59,7 @@ STARTUP = 30.0  # [s] the planner process's start (imports, model, seed table) o
 
 
 class Machine:
-    """Echoes the targets as the measured state (a perfect WBC on a perfect machine), and the
-    suction frame's prism where the model puts it (a total station on a machine that is its
-    model: the docking correction finds no error, and the pick gets its fixes)."""
+    """Echoes the targets as the measured state (a perfect WBC on a perfect machine)."""
 
     def __init__(self, node, model, echo: bool = True) -> None:
         self.node, self.model, self.echo = node, model, echo
@@ -81,15 +78,11 @@ class Machine:
         self.joint_publisher = node.create_publisher(JointState, "joint_states", 10)
         self.driver_publisher = node.create_publisher(DriverStatus, "driver_status", 1)
         self.wbc_publisher = node.create_publisher(WbcStatus, "wbc_status", 10)
-        self.prism_publisher = node.create_publisher(PointStamped, "estimation/suction_prism", 10)
-        self.prism = np.array(PlannerConfig().docking_correction.prism)
-        self.measured = None  # (stamp, trunk position, trunk rotation, arm joints) last published
         node.create_service(SetBool, "suction", self.suction_callback)
         node.create_subscription(TrunkTarget, "trunk_target", self.trunk_callback, 10)
         node.create_subscription(EndEffectorTarget, "end_effector_target", self.ee_callback, 10)
         node.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, 10)
         node.create_timer(0.02, self.publish_state)
-        node.create_timer(0.1, self.publish_prism)  # the total station's 10 Hz
         # the status topics from a thread of their own: the executor busy with the echo's IK
         # on a loaded machine must not make the machine look stopped (a pause of the plan)
         self.running = True
@@ -149,18 +142,6 @@ class Machine:
         wbc.header.stamp = stamp
         self.wbc_publisher.publish(wbc)
 
-    def publish_prism(self) -> None:
-        """The prism where the state last published puts it, stamped then (a fix is stamped when
-        measured and arrives later: the planner matches it with its model at that stamp)."""
-        if not self.echo or self.measured is None:
-            return
-        stamp, trunk_position, trunk_rotation, arm_q = self.measured
-        position, rotation = self.model.ee_pose_in_world(trunk_position, trunk_rotation, arm_q)
-        fix = PointStamped()
-        fix.header.stamp, fix.header.frame_id = stamp, "odom"
-        fix.point.x, fix.point.y, fix.point.z = (float(v) for v in position + rotation @ self.prism)
-        self.prism_publisher.publish(fix)
-
     def publish_state(self) -> None:
         if not self.echo:
             return
@@ -174,7 +155,6 @@ class Machine:
         joints.header.stamp = stamp
         joints.name = list(self.model.arm_joint_names)
         joints.position = [float(x) for x in self.arm_q]
-        self.measured = (stamp, position, rotation, self.arm_q.copy())
         bare = self.model.arm_gravity_torques(rotation, self.arm_q, 0.0)
         per_kg = self.model.arm_gravity_torques(rotation, self.arm_q, 1.0) - bare  # gravity is affine in the mass
         joints.effort = [float(x) for x in bare + self.carried_mass() * per_kg]
