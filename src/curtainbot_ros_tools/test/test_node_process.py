@@ -27,6 +27,8 @@ CHILD = textwrap.dedent(
     calls = []
 
     def slow_callback():
+        if not calls:
+            print("spinning", flush=True)  # from inside the spin: a stop from now on only sets the flag
         in_flight.release()
         calls.append(time.monotonic())
         time.sleep(0.05)  # a callback that takes a while: the stop must wait for it
@@ -40,7 +42,7 @@ CHILD = textwrap.dedent(
         if mode == "stop_first":
             print("constructing", flush=True)
             time.sleep(60.0)  # the signal comes while the node is still being made
-        print("spinning", flush=True)
+            print("built", flush=True)
         executor = MultiThreadedExecutor(num_threads=3) if executor_kind == "multi" else SingleThreadedExecutor()
         spin_until_stopped(node, stop, executor)
         busy = in_flight.acquire(blocking=False)
@@ -86,7 +88,7 @@ def test_a_stop_while_the_node_is_built_ends_the_process_at_once(tmp_path, numbe
     finally:
         stop_process(process, timeout=10.0)
     text = output.read_text()
-    assert "spinning" not in text and text.rstrip().endswith("context shut down"), text
+    assert "built" not in text and "spinning" not in text and text.rstrip().endswith("context shut down"), text
 
 
 @pytest.mark.parametrize("executor", ["single", "multi"])
