@@ -55,7 +55,7 @@ class MachineErrorsConfig:
 
 @dataclass(frozen=True)
 class MachineErrors:
-    """The errors drawn for one run (for the run's log and for judging, never for control)."""
+    """The errors drawn for one run (kept on the machine for tests and judging, never for control)."""
 
     link_length: dict[str, float]  # [m] body -> its length's error
     mass: dict[str, float]  # [-] body -> mass scale
